@@ -1,0 +1,249 @@
+//! Data access declarations and revision counters.
+//!
+//! Every component type and every resource has one bit in [`Data`]. A stage declares the bits
+//! it reads and writes; the engine bumps a revision counter per written bit after each run and
+//! re-runs a stage when any bit it reads is newer than its last run (see [`Revisions`]).
+//! [`fingerprint`] hashes the data behind one bit so that tests can catch a stage that writes
+//! what it did not declare.
+
+use bitflags::bitflags;
+use glam::{DVec2, DVec3};
+use hecs::World;
+
+use crate::resources::Resources;
+use crate::stage::StageId;
+
+bitflags! {
+    /// One bit per component type or resource that stages read or write.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+    pub struct Data: u64 {
+        /// Resource `InputMesh`: the validated input triangulation. Written only by the caller
+        /// (`Engine::new`, `Engine::edit`). // => every stage
+        const INPUT_MESH = 1 << 0;
+        /// Resource `SurfaceStats`: area, volume, quality, self-intersection screen. // => report
+        const SURFACE_STATS = 1 << 1;
+    }
+}
+
+impl Data {
+    /// Number of bits in use.
+    pub const COUNT: usize = Data::all().bits().count_ones() as usize;
+
+    /// Index of a single-bit value (0-based), `None` for empty or multi-bit values.
+    pub fn index(self) -> Option<usize> {
+        (self.bits().count_ones() == 1).then(|| self.bits().trailing_zeros() as usize)
+    }
+
+    /// Names of the bits, in bit order, for tables and error messages.
+    pub fn names(self) -> Vec<&'static str> {
+        self.iter_names().map(|(name, _)| name).collect()
+    }
+}
+
+/// Revision counters (hecs has no change ticks).
+///
+/// After stage `s` succeeds at epoch `t`: `written_at[b] = t` for every bit `b` in `s.writes`,
+/// `ran_at[s] = t`, then `epoch += 1`. A stage is stale when it never ran, its config section
+/// changed, or a bit it reads was written after it ran.
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct Revisions {
+    /// The next epoch to hand out; starts at 1 so that 0 means "never".
+    pub epoch: u64,
+    /// Per data bit: the epoch of the last write (0 = never written).
+    pub written_at: Vec<u64>,
+    /// Per stage: the epoch of its last successful run (0 = never).
+    pub ran_at: Vec<u64>,
+    /// Per stage: its config section changed since its last run.
+    pub config_dirty: Vec<bool>,
+}
+
+impl Revisions {
+    /// Fresh counters: nothing ran, only the caller-provided input mesh exists.
+    pub fn new() -> Self {
+        let mut revisions = Revisions {
+            epoch: 1,
+            written_at: vec![0; Data::COUNT],
+            ran_at: vec![0; StageId::ALL.len()],
+            config_dirty: vec![false; StageId::ALL.len()],
+        };
+        revisions.mark_written(Data::INPUT_MESH);
+        revisions
+    }
+
+    /// Records that `data` was written now.
+    pub fn mark_written(&mut self, data: Data) {
+        for bit in data.iter() {
+            if let Some(i) = bit.index() {
+                self.written_at[i] = self.epoch;
+            }
+        }
+        self.epoch += 1;
+    }
+
+    /// Records a successful run of `stage` that wrote `writes`.
+    pub fn mark_ran(&mut self, stage: StageId, writes: Data) {
+        let t = self.epoch;
+        for bit in writes.iter() {
+            if let Some(i) = bit.index() {
+                self.written_at[i] = t;
+            }
+        }
+        self.ran_at[stage.index()] = t;
+        self.config_dirty[stage.index()] = false;
+        self.epoch += 1;
+    }
+
+    /// Whether any bit of `data` was ever written.
+    pub fn is_available(&self, data: Data) -> bool {
+        data.iter()
+            .all(|bit| bit.index().is_some_and(|i| self.written_at[i] > 0))
+    }
+
+    /// Bits of `data` never written so far.
+    pub fn missing(&self, data: Data) -> Data {
+        data.iter()
+            .filter(|bit| bit.index().is_some_and(|i| self.written_at[i] == 0))
+            .fold(Data::empty(), |acc, bit| acc | bit)
+    }
+
+    /// Whether `stage` (reading `reads`) must run again.
+    pub fn is_stale(&self, stage: StageId, reads: Data) -> bool {
+        let ran = self.ran_at[stage.index()];
+        ran == 0
+            || self.config_dirty[stage.index()]
+            || reads
+                .iter()
+                .any(|bit| bit.index().is_some_and(|i| self.written_at[i] > ran))
+    }
+}
+
+impl Default for Revisions {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// A 64-bit FNV-1a hasher fed with exact bit patterns (stable across runs and platforms).
+#[derive(Debug, Clone)]
+pub struct Fingerprinter(u64);
+
+impl Fingerprinter {
+    /// A fresh hasher.
+    pub fn new() -> Self {
+        Fingerprinter(0xcbf2_9ce4_8422_2325)
+    }
+    /// Feeds raw bytes.
+    pub fn bytes(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 ^= u64::from(b);
+            self.0 = self.0.wrapping_mul(0x0100_0000_01b3);
+        }
+    }
+    /// Feeds one `u64`.
+    pub fn u64(&mut self, v: u64) {
+        self.bytes(&v.to_le_bytes());
+    }
+    /// The hash so far.
+    pub fn finish(&self) -> u64 {
+        self.0
+    }
+}
+
+impl Default for Fingerprinter {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// Data that can be hashed bit-exactly for access checks and determinism tests.
+pub trait Fingerprint {
+    /// Feeds `self` into `h`.
+    fn fingerprint(&self, h: &mut Fingerprinter);
+}
+
+macro_rules! fingerprint_int {
+    ($($t:ty),*) => {$(
+        impl Fingerprint for $t {
+            fn fingerprint(&self, h: &mut Fingerprinter) { h.u64(*self as u64) }
+        }
+    )*};
+}
+fingerprint_int!(u8, u16, u32, u64, usize, i32, i64, bool);
+
+impl Fingerprint for f64 {
+    fn fingerprint(&self, h: &mut Fingerprinter) {
+        h.u64(self.to_bits());
+    }
+}
+impl Fingerprint for DVec3 {
+    fn fingerprint(&self, h: &mut Fingerprinter) {
+        self.to_array().fingerprint(h);
+    }
+}
+impl Fingerprint for DVec2 {
+    fn fingerprint(&self, h: &mut Fingerprinter) {
+        self.to_array().fingerprint(h);
+    }
+}
+impl<T: Fingerprint, const N: usize> Fingerprint for [T; N] {
+    fn fingerprint(&self, h: &mut Fingerprinter) {
+        self.as_slice().fingerprint(h);
+    }
+}
+impl<T: Fingerprint> Fingerprint for [T] {
+    fn fingerprint(&self, h: &mut Fingerprinter) {
+        h.u64(self.len() as u64);
+        for v in self {
+            v.fingerprint(h);
+        }
+    }
+}
+impl<T: Fingerprint> Fingerprint for Vec<T> {
+    fn fingerprint(&self, h: &mut Fingerprinter) {
+        self.as_slice().fingerprint(h);
+    }
+}
+impl<T: Fingerprint> Fingerprint for Option<T> {
+    fn fingerprint(&self, h: &mut Fingerprinter) {
+        match self {
+            None => h.u64(0),
+            Some(v) => {
+                h.u64(1);
+                v.fingerprint(h);
+            }
+        }
+    }
+}
+impl<A: Fingerprint, B: Fingerprint> Fingerprint for (A, B) {
+    fn fingerprint(&self, h: &mut Fingerprinter) {
+        self.0.fingerprint(h);
+        self.1.fingerprint(h);
+    }
+}
+
+/// Hashes every `(entity, value)` pair of component `T`, in world iteration order.
+pub fn fingerprint_component<T>(world: &World, h: &mut Fingerprinter)
+where
+    T: hecs::Component + Fingerprint,
+{
+    let mut query = world.query::<(hecs::Entity, &T)>();
+    for (entity, value) in query.iter() {
+        h.u64(entity.to_bits().get());
+        value.fingerprint(h);
+    }
+}
+
+/// Hash of the data behind one bit of [`Data`] (0x0 for data not computed yet).
+///
+/// Tests call it before and after each stage; a changed hash for a bit the stage did not
+/// declare in `writes` is an access violation.
+pub fn fingerprint(world: &World, res: &Resources, bit: Data) -> u64 {
+    let _ = world;
+    let mut h = Fingerprinter::new();
+    match bit {
+        b if b == Data::INPUT_MESH => res.input_mesh.fingerprint(&mut h),
+        b if b == Data::SURFACE_STATS => res.surface_stats.fingerprint(&mut h),
+        _ => h.u64(u64::MAX),
+    }
+    h.finish()
+}

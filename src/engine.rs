@@ -1,0 +1,196 @@
+//! The engine: world, resources, config, revisions, profile, and the stage runner.
+
+use std::sync::Arc;
+use std::time::Instant;
+
+use hecs::World;
+
+use crate::access::{Data, Revisions};
+use crate::config::Config;
+use crate::error::Error;
+use crate::mesh::InputMesh;
+use crate::profile::Profile;
+use crate::resources::Resources;
+use crate::stage::{Ctx, Diagnostic, StageDesc, StageId};
+use crate::systems;
+
+/// Owns the T-mesh world and everything beside it, and runs the stages.
+///
+/// ```
+/// # use tsolid::{Config, Engine, InputMesh, StageId};
+/// # let mesh = tsolid::mesh::fixtures::octahedron();
+/// let mut engine = Engine::new(mesh, Config::paper_defaults())?;
+/// engine.run()?;
+/// // Nothing changed: a stale run does nothing.
+/// engine.run_stale()?;
+/// assert_eq!(engine.profile().stats(StageId::ScreenMesh).runs, 1);
+/// # Ok::<(), tsolid::Error>(())
+/// ```
+pub struct Engine {
+    world: World,
+    res: Resources,
+    config: Config,
+    revisions: Revisions,
+    profile: Profile,
+    pool: Option<Arc<rayon::ThreadPool>>,
+    diagnostics: Vec<(StageId, Diagnostic)>,
+}
+
+impl Engine {
+    /// An engine for a validated mesh; the config is validated here.
+    pub fn new(mesh: InputMesh, config: Config) -> Result<Engine, Error> {
+        config.validate()?;
+        Ok(Engine {
+            world: World::new(),
+            res: Resources::new(mesh),
+            config,
+            revisions: Revisions::new(),
+            profile: Profile::default(),
+            pool: None,
+            diagnostics: Vec::new(),
+        })
+    }
+
+    /// Runs every stage inside `pool` (host tools keep control of their threads). Without a
+    /// pool the caller's current rayon pool is used.
+    pub fn with_thread_pool(mut self, pool: Arc<rayon::ThreadPool>) -> Engine {
+        self.pool = Some(pool);
+        self
+    }
+
+    /// Runs every stage in order, stale or not.
+    pub fn run(&mut self) -> Result<(), Error> {
+        for desc in systems::STAGES {
+            self.execute(desc)?;
+        }
+        Ok(())
+    }
+
+    /// Runs the stale stages in order up to and including `stage`.
+    pub fn run_until(&mut self, stage: StageId) -> Result<(), Error> {
+        for desc in systems::STAGES {
+            if self.is_stale(desc.id) {
+                self.execute(desc)?;
+            }
+            if desc.id == stage {
+                break;
+            }
+        }
+        Ok(())
+    }
+
+    /// Runs exactly `stage` once, whether stale or not; fails with [`Error::NotComputed`] when
+    /// data it reads has never been computed.
+    pub fn run_stage(&mut self, stage: StageId) -> Result<(), Error> {
+        self.execute(systems::desc(stage))
+    }
+
+    /// Runs, in order, exactly the stages whose inputs or config section changed since their
+    /// last run (staleness cascades: a re-run stage bumps what it writes).
+    pub fn run_stale(&mut self) -> Result<(), Error> {
+        for desc in systems::STAGES {
+            if self.is_stale(desc.id) {
+                self.execute(desc)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Replaces the config; stages whose section changed become stale.
+    pub fn set_config(&mut self, config: Config) -> Result<(), Error> {
+        config.validate()?;
+        for desc in systems::STAGES {
+            if (desc.config_changed)(&self.config, &config) {
+                self.revisions.config_dirty[desc.id.index()] = true;
+            }
+        }
+        self.config = config;
+        Ok(())
+    }
+
+    /// Lets an embedder change data; every stage that reads a bit of `writes` becomes stale.
+    pub fn edit<R>(&mut self, writes: Data, f: impl FnOnce(&mut World, &mut Resources) -> R) -> R {
+        let out = f(&mut self.world, &mut self.res);
+        self.revisions.mark_written(writes);
+        out
+    }
+
+    /// Whether `stage` must run again.
+    pub fn is_stale(&self, stage: StageId) -> bool {
+        self.revisions
+            .is_stale(stage, systems::desc(stage).reads)
+    }
+
+    /// The world (read-only; change it through [`Engine::edit`]).
+    pub fn world(&self) -> &World {
+        &self.world
+    }
+
+    /// The resources (read-only; change them through [`Engine::edit`]).
+    pub fn resources(&self) -> &Resources {
+        &self.res
+    }
+
+    /// The current config.
+    pub fn config(&self) -> &Config {
+        &self.config
+    }
+
+    /// The revision counters.
+    pub fn revisions(&self) -> &Revisions {
+        &self.revisions
+    }
+
+    /// Per-stage timing.
+    pub fn profile(&self) -> &Profile {
+        &self.profile
+    }
+
+    /// Clears the per-stage timing.
+    pub fn reset_profile(&mut self) {
+        self.profile = Profile::default();
+    }
+
+    /// Diagnostics of the last run of each stage, in pipeline order.
+    pub fn diagnostics(&self) -> &[(StageId, Diagnostic)] {
+        &self.diagnostics
+    }
+
+    fn execute(&mut self, desc: &StageDesc) -> Result<(), Error> {
+        let missing = self.revisions.missing(desc.reads);
+        if !missing.is_empty() {
+            return Err(Error::NotComputed {
+                stage: desc.id,
+                missing,
+            });
+        }
+        let start = Instant::now();
+        let mut ctx = Ctx {
+            world: &mut self.world,
+            res: &mut self.res,
+            config: &self.config,
+        };
+        let (result, threads) = match &self.pool {
+            Some(pool) => pool.install(|| ((desc.run)(&mut ctx), crate::par::current_threads())),
+            None => ((desc.run)(&mut ctx), crate::par::current_threads()),
+        };
+        let wall = start.elapsed();
+        let report = result.map_err(|source| Error::Stage {
+            stage: desc.id,
+            source,
+        })?;
+        self.profile.record(desc.id, wall, report.n_items, threads);
+        self.revisions.mark_ran(desc.id, desc.writes);
+        self.diagnostics.retain(|(s, _)| *s != desc.id);
+        let at = self
+            .diagnostics
+            .iter()
+            .position(|(s, _)| *s > desc.id)
+            .unwrap_or(self.diagnostics.len());
+        self.diagnostics.splice(
+            at..at,
+            report.diagnostics.into_iter().map(|d| (desc.id, d)),
+        );
+        Ok(())
+    }
+}

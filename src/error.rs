@@ -1,0 +1,83 @@
+//! Error types of the library.
+
+use std::path::PathBuf;
+
+use crate::access::Data;
+use crate::config::ConfigError;
+use crate::io::ReadError;
+use crate::mesh::InputDefect;
+use crate::stage::StageId;
+
+/// Everything that can go wrong in the library.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// A file could not be read or parsed.
+    #[error(transparent)]
+    Read(#[from] ReadError),
+    /// The input mesh is not a closed genus-zero 2-manifold (or is otherwise unusable).
+    #[error("invalid input mesh: {0}")]
+    InvalidInput(#[from] InputDefect),
+    /// A configuration value was rejected.
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    /// A stage failed.
+    #[error("stage {stage} failed: {source}")]
+    Stage {
+        /// The stage that failed.
+        stage: StageId,
+        /// Why.
+        source: StageError,
+    },
+    /// A stage was asked to run before the data it reads exists.
+    #[error("stage {stage} cannot run yet: it reads {missing:?}, which no earlier stage has computed")]
+    NotComputed {
+        /// The stage asked for.
+        stage: StageId,
+        /// The data that is missing.
+        missing: Data,
+    },
+    /// An output file could not be written.
+    #[error("cannot write {path}: {source}")]
+    Write {
+        /// The file.
+        path: PathBuf,
+        /// The OS error.
+        source: std::io::Error,
+    },
+}
+
+impl Error {
+    /// Process exit code for the CLI: 1 for bad input (mesh or file), 2 for usage and config
+    /// errors, 3 for internal failures.
+    pub fn exit_code(&self) -> i32 {
+        match self {
+            Error::Read(_) | Error::InvalidInput(_) => 1,
+            Error::Stage { source, .. } if source.is_input_defect() => 1,
+            Error::Config(_) => 2,
+            Error::Stage { .. } | Error::NotComputed { .. } | Error::Write { .. } => 3,
+        }
+    }
+}
+
+/// Why a stage failed. Variants carry the offending numbers.
+#[derive(Debug, thiserror::Error)]
+pub enum StageError {
+    /// The stage found a defect of the input (e.g. self-intersections under the `reject` policy).
+    #[error(transparent)]
+    Input(#[from] InputDefect),
+    /// A stage produced non-finite values.
+    #[error("{n_entities} non-finite values in {data:?}")]
+    NonFinite {
+        /// Where.
+        data: Data,
+        /// How many.
+        n_entities: u64,
+    },
+}
+
+impl StageError {
+    /// Whether the failure is the input's fault (CLI exit code 1).
+    pub fn is_input_defect(&self) -> bool {
+        matches!(self, StageError::Input(_))
+    }
+}

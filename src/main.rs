@@ -1,0 +1,5 @@
+//! The `tsolid` command line.
+
+fn main() {
+    std::process::exit(0);
+}

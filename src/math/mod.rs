@@ -1,0 +1,3 @@
+//! Pure numerical kernels and tables (no hecs).
+
+pub mod cube;

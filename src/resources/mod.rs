@@ -1,0 +1,29 @@
+//! Data beside the world: the input mesh and the indexes and results stages own.
+//!
+//! One plain struct with typed fields (not a type map); each field names the stage that writes
+//! it and its [`crate::Data`] bit.
+
+mod surface_stats;
+
+pub use surface_stats::SurfaceStats;
+
+use crate::mesh::InputMesh;
+
+/// Everything stages share besides the entities.
+#[derive(Debug)]
+pub struct Resources {
+    /// [`crate::Data::INPUT_MESH`]: the validated input (written by the caller only).
+    pub input_mesh: InputMesh,
+    /// [`crate::Data::SURFACE_STATS`]: written by `screen_mesh`.
+    pub surface_stats: Option<SurfaceStats>,
+}
+
+impl Resources {
+    /// Resources holding only the input mesh.
+    pub fn new(input_mesh: InputMesh) -> Self {
+        Resources {
+            input_mesh,
+            surface_stats: None,
+        }
+    }
+}

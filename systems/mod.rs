@@ -1,0 +1,45 @@
+//! The pipeline stages in paper order: one file per stage, registered here.
+//!
+//! [`STAGES`] is the one greppable place that lists every stage and fixes the order; every
+//! stage file starts with a `//!` header naming the paper section, what it reads and writes,
+//! the invariants it establishes and its cost.
+
+pub mod screen_mesh;
+
+use crate::stage::{StageDesc, StageId};
+
+/// Every stage, in the order the engine runs them (a topological order of reads/writes).
+pub static STAGES: &[StageDesc] = &[screen_mesh::DESC];
+
+/// The descriptor of `stage`.
+pub fn desc(stage: StageId) -> &'static StageDesc {
+    &STAGES[stage.index()]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::access::Data;
+
+    #[test]
+    fn stages_are_listed_in_id_order() {
+        assert_eq!(STAGES.len(), StageId::ALL.len());
+        for (desc, id) in STAGES.iter().zip(StageId::ALL) {
+            assert_eq!(desc.id, *id);
+        }
+    }
+
+    #[test]
+    fn every_read_is_written_by_an_earlier_stage_or_is_input() {
+        let mut available = Data::INPUT_MESH;
+        for desc in STAGES {
+            assert!(
+                available.contains(desc.reads),
+                "{} reads {:?} before anything writes it",
+                desc.id,
+                desc.reads.difference(available)
+            );
+            available |= desc.writes;
+        }
+    }
+}
