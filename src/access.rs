@@ -22,6 +22,8 @@ bitflags! {
         const INPUT_MESH = 1 << 0;
         /// Resource `SurfaceStats`: area, volume, quality, self-intersection screen. // => report
         const SURFACE_STATS = 1 << 1;
+        /// Resource `surface_map`: ∂[0,1]³ → input surface. // => subdivide_octree and later
+        const SURFACE_MAP = 1 << 2;
     }
 }
 
@@ -243,6 +245,9 @@ pub fn fingerprint(world: &World, res: &Resources, bit: Data) -> u64 {
     match bit {
         b if b == Data::INPUT_MESH => res.input_mesh.fingerprint(&mut h),
         b if b == Data::SURFACE_STATS => res.surface_stats.fingerprint(&mut h),
+        b if b == Data::SURFACE_MAP => {
+            h.u64(res.surface_map.as_ref().map_or(0, |m| m.fingerprint()))
+        }
         _ => h.u64(u64::MAX),
     }
     h.finish()

@@ -42,12 +42,11 @@ impl Config {
             .ok_or_else(unknown)?;
         *slot = serde_json::from_str(value)
             .unwrap_or_else(|_| serde_json::Value::String(value.to_string()));
-        let updated: Config =
-            serde_json::from_value(tree).map_err(|e| ConfigError::BadValue {
-                key: key.to_string(),
-                value: value.to_string(),
-                reason: e.to_string(),
-            })?;
+        let updated: Config = serde_json::from_value(tree).map_err(|e| ConfigError::BadValue {
+            key: key.to_string(),
+            value: value.to_string(),
+            reason: e.to_string(),
+        })?;
         updated.validate()?;
         *self = updated;
         Ok(())

@@ -117,8 +117,7 @@ impl Engine {
 
     /// Whether `stage` must run again.
     pub fn is_stale(&self, stage: StageId) -> bool {
-        self.revisions
-            .is_stale(stage, systems::desc(stage).reads)
+        self.revisions.is_stale(stage, systems::desc(stage).reads)
     }
 
     /// The world (read-only; change it through [`Engine::edit`]).
@@ -187,10 +186,8 @@ impl Engine {
             .iter()
             .position(|(s, _)| *s > desc.id)
             .unwrap_or(self.diagnostics.len());
-        self.diagnostics.splice(
-            at..at,
-            report.diagnostics.into_iter().map(|d| (desc.id, d)),
-        );
+        self.diagnostics
+            .splice(at..at, report.diagnostics.into_iter().map(|d| (desc.id, d)));
         Ok(())
     }
 }

@@ -29,7 +29,9 @@ pub enum Error {
         source: StageError,
     },
     /// A stage was asked to run before the data it reads exists.
-    #[error("stage {stage} cannot run yet: it reads {missing:?}, which no earlier stage has computed")]
+    #[error(
+        "stage {stage} cannot run yet: it reads {missing:?}, which no earlier stage has computed"
+    )]
     NotComputed {
         /// The stage asked for.
         stage: StageId,

@@ -126,7 +126,11 @@ impl std::fmt::Display for Profile {
                 id.name(),
                 st.runs,
                 wall * 1e3,
-                if total > 0.0 { 100.0 * wall / total } else { 0.0 },
+                if total > 0.0 {
+                    100.0 * wall / total
+                } else {
+                    0.0
+                },
                 st.n_items,
                 per_second,
                 st.threads

@@ -33,7 +33,10 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
         (area, ab.min(bc).min(ca), longest, quality)
     });
     let area = par::chunked_sum(per_triangle.len(), |t| per_triangle[t].0);
-    let edge_min = per_triangle.iter().map(|t| t.1).fold(f64::INFINITY, f64::min);
+    let edge_min = per_triangle
+        .iter()
+        .map(|t| t.1)
+        .fold(f64::INFINITY, f64::min);
     let edge_max = per_triangle.iter().map(|t| t.2).fold(0.0, f64::max);
     let min_quality = per_triangle.iter().map(|t| t.3).fold(1.0, f64::min);
     let stats = SurfaceStats {

@@ -1,6 +1,7 @@
 //! Reading meshes from files and writing outputs atomically.
 
 mod obj;
+pub mod vtu;
 
 use std::path::{Path, PathBuf};
 
@@ -20,10 +21,7 @@ impl RawMesh {
     pub fn new(positions: Vec<[f64; 3]>, triangles: Vec<[u32; 3]>) -> Self {
         RawMesh {
             positions: positions.into_iter().map(DVec3::from_array).collect(),
-            triangles: triangles
-                .into_iter()
-                .map(|t| t.map(u64::from))
-                .collect(),
+            triangles: triangles.into_iter().map(|t| t.map(u64::from)).collect(),
         }
     }
 }

@@ -13,17 +13,16 @@ pub(super) fn read_obj(path: &Path) -> Result<RawMesh, ReadError> {
         ignore_points: true,
         ignore_lines: true,
     };
-    let (models, _materials) =
-        tobj::load_obj(path, &options).map_err(|e| match e {
-            tobj::LoadError::OpenFileFailed | tobj::LoadError::ReadError => ReadError::Io {
-                path: path.to_path_buf(),
-                source: std::io::Error::other(e.to_string()),
-            },
-            other => ReadError::Obj {
-                path: path.to_path_buf(),
-                reason: other.to_string(),
-            },
-        })?;
+    let (models, _materials) = tobj::load_obj(path, &options).map_err(|e| match e {
+        tobj::LoadError::OpenFileFailed | tobj::LoadError::ReadError => ReadError::Io {
+            path: path.to_path_buf(),
+            source: std::io::Error::other(e.to_string()),
+        },
+        other => ReadError::Obj {
+            path: path.to_path_buf(),
+            reason: other.to_string(),
+        },
+    })?;
     let mut raw = RawMesh::default();
     for model in models {
         let mesh = model.mesh;

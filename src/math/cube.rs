@@ -36,7 +36,9 @@ pub const EDGES: [[u8; 2]; 12] = [
 ];
 
 /// A face of the unit cube, named by its outward normal.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize,
+)]
 pub enum CubeFace {
     /// x = 0.
     XMin,

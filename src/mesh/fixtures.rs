@@ -45,11 +45,7 @@ fn octahedron_raw() -> RawMesh {
 pub fn icosphere(level: u32) -> InputMesh {
     let raw = octahedron_raw();
     let mut positions = raw.positions;
-    let mut triangles: Vec<[u32; 3]> = raw
-        .triangles
-        .iter()
-        .map(|t| t.map(|v| v as u32))
-        .collect();
+    let mut triangles: Vec<[u32; 3]> = raw.triangles.iter().map(|t| t.map(|v| v as u32)).collect();
     for _ in 0..level {
         let mut midpoint = std::collections::HashMap::new();
         let mut next = Vec::with_capacity(triangles.len() * 4);

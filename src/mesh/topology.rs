@@ -40,7 +40,12 @@ impl MeshTopology {
         for (t, tri) in triangles.iter().enumerate() {
             for k in 0..3 {
                 let (a, b) = (tri[k], tri[(k + 1) % 3]);
-                half.push((a.min(b), a.max(b), t as u32, k as u8 | if a < b { 0 } else { 4 }));
+                half.push((
+                    a.min(b),
+                    a.max(b),
+                    t as u32,
+                    k as u8 | if a < b { 0 } else { 4 },
+                ));
             }
         }
         half.sort_unstable();
@@ -143,8 +148,8 @@ impl MeshTopology {
     /// Neighbouring vertices of `v` (sorted) and the edges to them.
     pub fn neighbors_of(&self, v: u32) -> (&[u32], &[u32]) {
         let v = v as usize;
-        let range = self.vertex_neighbor_offsets[v] as usize
-            ..self.vertex_neighbor_offsets[v + 1] as usize;
+        let range =
+            self.vertex_neighbor_offsets[v] as usize..self.vertex_neighbor_offsets[v + 1] as usize;
         (
             &self.vertex_neighbors[range.clone()],
             &self.vertex_neighbor_edges[range],

@@ -238,9 +238,8 @@ fn check_edges(n_vertices: usize, triangles: &[[u32; 3]]) -> Result<(), InputDef
         }
     }
     half.sort_unstable();
-    let groups: Vec<&[(u32, u32, u32, u8, bool)]> = half
-        .chunk_by(|x, y| x.0 == y.0 && x.1 == y.1)
-        .collect();
+    let groups: Vec<&[(u32, u32, u32, u8, bool)]> =
+        half.chunk_by(|x, y| x.0 == y.0 && x.1 == y.1).collect();
 
     let non_manifold: Vec<[u32; 2]> = groups
         .iter()

@@ -3,9 +3,13 @@
 //! One plain struct with typed fields (not a type map); each field names the stage that writes
 //! it and its [`crate::Data`] bit.
 
+mod surface_map;
 mod surface_stats;
 
+pub use surface_map::{CubeSurfaceMap, SurfaceSample};
 pub use surface_stats::SurfaceStats;
+
+use std::sync::Arc;
 
 use crate::mesh::InputMesh;
 
@@ -16,6 +20,8 @@ pub struct Resources {
     pub input_mesh: InputMesh,
     /// [`crate::Data::SURFACE_STATS`]: written by `screen_mesh`.
     pub surface_stats: Option<SurfaceStats>,
+    /// [`crate::Data::SURFACE_MAP`]: written by `map_patches` (or by an embedder).
+    pub surface_map: Option<Arc<dyn CubeSurfaceMap>>,
 }
 
 impl Resources {
@@ -24,6 +30,7 @@ impl Resources {
         Resources {
             input_mesh,
             surface_stats: None,
+            surface_map: None,
         }
     }
 }
