@@ -252,3 +252,20 @@ pub fn fingerprint(world: &World, res: &Resources, bit: Data) -> u64 {
     }
     h.finish()
 }
+
+/// Fingerprints of every bit of [`Data`], in bit order.
+pub fn fingerprints(world: &World, res: &Resources) -> Vec<u64> {
+    Data::all()
+        .iter()
+        .map(|bit| fingerprint(world, res, bit))
+        .collect()
+}
+
+/// The bits whose fingerprints differ between two [`fingerprints`] snapshots.
+pub fn changed(before: &[u64], after: &[u64]) -> Data {
+    Data::all()
+        .iter()
+        .zip(before.iter().zip(after))
+        .filter(|(_, (b, a))| b != a)
+        .fold(Data::empty(), |acc, (bit, _)| acc | bit)
+}

@@ -29,6 +29,10 @@
 //! ```
 #![warn(missing_docs)]
 
+#[doc = include_str!("../README.md")]
+#[cfg(doctest)]
+pub struct ReadmeDoctests;
+
 pub mod access;
 pub mod config;
 pub mod engine;
@@ -38,6 +42,7 @@ pub mod math;
 pub mod mesh;
 pub mod par;
 pub mod profile;
+pub mod report;
 pub mod resources;
 pub mod stage;
 

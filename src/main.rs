@@ -1,5 +1,244 @@
-//! The `tsolid` command line.
+//! The `tsolid` command line: `build`, `check`, `stages`.
+//!
+//! Exit codes: 0 success, 1 input defect (bad mesh or unreadable file), 2 usage or config
+//! error, 3 internal error.
 
-fn main() {
-    std::process::exit(0);
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use anyhow::Context as _;
+use clap::{Parser, Subcommand};
+use tsolid::report::{self, InputInfo};
+use tsolid::{Config, Engine, Error, InputMesh, MeshReport};
+
+/// The bundled model `tsolid build` processes when no mesh is given: the closed Stanford
+/// bunny at the paper's Table-1 size (4,833 vertices, 9,662 triangles).
+const BUNDLED_MODEL: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/tests/data/meshes/paper/bunny_4833.obj"
+);
+
+#[derive(Parser)]
+#[command(
+    name = "tsolid",
+    version,
+    about = "Solid rational tricubic T-splines with Bézier extraction from closed genus-zero triangle meshes"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run the pipeline on a mesh (default: the bundled bunny) and write the outputs.
+    Build(BuildArgs),
+    /// Validate a mesh and print its summary (exit 1 with the named defect on bad input).
+    Check {
+        /// OBJ, OFF, STL (ASCII or binary) or PLY (ASCII or binary) file.
+        mesh: PathBuf,
+    },
+    /// List the stages in order with what each reads and writes.
+    Stages,
+}
+
+#[derive(clap::Args, Default)]
+struct BuildArgs {
+    /// Input mesh (OBJ, OFF, STL, PLY). Default: the bundled paper-sized bunny.
+    mesh: Option<PathBuf>,
+    /// Output directory.
+    #[arg(short, long, default_value = "out")]
+    out: PathBuf,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Print the per-stage profile table.
+    #[arg(long)]
+    profile: bool,
+    /// Print nothing but errors.
+    #[arg(long, short)]
+    quiet: bool,
+    /// Continue on self-intersecting input (reported as a diagnostic) instead of rejecting it.
+    #[arg(long)]
+    allow_self_intersections: bool,
+    /// Set any config value, e.g. `--set mesh.self_intersections=warn` (repeatable).
+    #[arg(long = "set", value_name = "SECTION.KEY=VALUE")]
+    set: Vec<String>,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command.unwrap_or(Command::Build(BuildArgs::default())) {
+        Command::Build(args) => build(&args),
+        Command::Check { mesh } => check(&mesh),
+        Command::Stages => {
+            stages();
+            Ok(())
+        }
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(err) => {
+            eprintln!("error: {err:#}");
+            let code = err
+                .chain()
+                .find_map(|cause| cause.downcast_ref::<Error>())
+                .map_or(3, Error::exit_code);
+            ExitCode::from(code as u8)
+        }
+    }
+}
+
+fn load(path: &Path) -> anyhow::Result<(InputMesh, MeshReport)> {
+    let raw = tsolid::io::read_mesh(path).map_err(Error::from)?;
+    let loaded = InputMesh::from_raw(raw)
+        .map_err(Error::from)
+        .with_context(|| format!("{} is not a usable mesh", path.display()))?;
+    Ok(loaded)
+}
+
+fn build(args: &BuildArgs) -> anyhow::Result<()> {
+    let mesh_path = args
+        .mesh
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(BUNDLED_MODEL));
+    let mut config = Config::paper_defaults();
+    if args.allow_self_intersections {
+        config.mesh.self_intersections = tsolid::config::SelfIntersectionPolicy::Warn;
+    }
+    for assignment in &args.set {
+        let (key, value) = assignment.split_once('=').ok_or_else(|| {
+            Error::Config(tsolid::ConfigError::UnknownKey {
+                key: assignment.clone(),
+            })
+        })?;
+        config.set(key, value).map_err(Error::from)?;
+    }
+    let (mesh, mesh_report) = load(&mesh_path)?;
+    if !args.quiet {
+        println!(
+            "{}: {} vertices, {} triangles, bbox diagonal {:.6}",
+            mesh_path.display(),
+            mesh.n_vertices(),
+            mesh.n_triangles(),
+            mesh.diagonal()
+        );
+        for d in &mesh_report.diagnostics {
+            println!("  note: {d}");
+        }
+    }
+    let mut engine = Engine::new(mesh, config)?;
+    if let Some(n) = args.threads {
+        let pool = tsolid::par::thread_pool(n).context("cannot start the thread pool")?;
+        engine = engine.with_thread_pool(pool);
+    }
+    engine.run()?;
+    let info = InputInfo {
+        file: mesh_path.display().to_string(),
+        mesh_report,
+    };
+    let report = report::build(&engine, &info);
+    let text = serde_json::to_string_pretty(&report).context("cannot serialise the report")?;
+    let report_path = args.out.join("report.json");
+    tsolid::io::write_atomic(&report_path, text.as_bytes()).map_err(|source| Error::Write {
+        path: report_path.clone(),
+        source,
+    })?;
+    if !args.quiet {
+        for (stage, d) in engine.diagnostics() {
+            println!("  note ({stage}): {d}");
+        }
+        if let Some(stats) = &engine.resources().surface_stats {
+            println!(
+                "  surface: area {:.6e}, volume {:.6e}, edges {:.3e}..{:.3e}, min triangle quality {:.4}",
+                stats.area, stats.volume, stats.edge_length[0], stats.edge_length[1], stats.min_quality
+            );
+        }
+        println!("wrote {}", report_path.display());
+    }
+    if args.profile {
+        println!("{}", engine.profile());
+    }
+    Ok(())
+}
+
+fn check(path: &Path) -> anyhow::Result<()> {
+    let (mesh, mesh_report) = load(path)?;
+    let mut config = Config::paper_defaults();
+    // `check` reports intersections instead of stopping at them.
+    config.mesh.self_intersections = tsolid::config::SelfIntersectionPolicy::Warn;
+    let mut engine = Engine::new(mesh, config)?;
+    engine.run_until(tsolid::StageId::ScreenMesh)?;
+    let res = engine.resources();
+    let mesh = &res.input_mesh;
+    let euler =
+        mesh.n_vertices() as i64 - mesh.topology.n_edges() as i64 + mesh.n_triangles() as i64;
+    println!("file:      {}", path.display());
+    println!("vertices:  {}", mesh.n_vertices());
+    println!("edges:     {}", mesh.topology.n_edges());
+    println!("triangles: {}", mesh.n_triangles());
+    println!(
+        "genus:     {} (Euler characteristic {euler})",
+        (2 - euler) / 2
+    );
+    println!(
+        "bbox:      [{:.6}, {:.6}, {:.6}] .. [{:.6}, {:.6}, {:.6}] (diagonal {:.6})",
+        mesh.bbox[0].x,
+        mesh.bbox[0].y,
+        mesh.bbox[0].z,
+        mesh.bbox[1].x,
+        mesh.bbox[1].y,
+        mesh.bbox[1].z,
+        mesh.diagonal()
+    );
+    if let Some(stats) = &res.surface_stats {
+        println!("area:      {:.6e}", stats.area);
+        println!("volume:    {:.6e}", stats.volume);
+        println!("quality:   min {:.4}", stats.min_quality);
+        println!(
+            "self-intersecting triangle pairs: {}",
+            stats.self_intersecting_pairs
+        );
+    }
+    for d in &mesh_report.diagnostics {
+        println!("note: {d}");
+    }
+    for (stage, d) in engine.diagnostics() {
+        println!("note ({stage}): {d}");
+    }
+    let rejected = res
+        .surface_stats
+        .as_ref()
+        .is_some_and(|s| s.self_intersecting_pairs > 0);
+    if rejected {
+        let stats = res.surface_stats.as_ref().map(|s| {
+            (
+                s.self_intersecting_pairs,
+                s.first_intersecting_pairs.clone(),
+            )
+        });
+        if let Some((count, first)) = stats {
+            return Err(Error::InvalidInput(tsolid::InputDefect::SelfIntersections {
+                count,
+                first,
+            })
+            .into());
+        }
+    }
+    println!("ok: closed genus-0 2-manifold, outward oriented");
+    Ok(())
+}
+
+fn stages() {
+    println!("{:<20} {:<10} {:<40} writes", "stage", "kind", "reads");
+    for desc in tsolid::systems::STAGES {
+        println!(
+            "{:<20} {:<10} {:<40} {}",
+            desc.id.name(),
+            format!("{:?}", desc.kind).to_lowercase(),
+            desc.reads.names().join(","),
+            desc.writes.names().join(",")
+        );
+        println!("{:<20} {}", "", desc.summary);
+    }
 }

@@ -69,3 +69,13 @@ pub fn current_threads() -> usize {
         1
     }
 }
+
+/// A rayon pool of `n` threads for `Engine::with_thread_pool`.
+pub fn thread_pool(
+    n: usize,
+) -> Result<std::sync::Arc<rayon::ThreadPool>, rayon::ThreadPoolBuildError> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(n)
+        .build()
+        .map(std::sync::Arc::new)
+}

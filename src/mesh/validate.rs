@@ -11,6 +11,9 @@ use crate::stage::Diagnostic;
 /// A triangle whose doubled area is at most this fraction of its longest edge squared counts as
 /// zero-area: a few ulps, so only numerically flat triangles are rejected (the worst accepted
 /// mesh in the test set, nefertiti, has quality 1.6e-3).
+/// A directed half-edge: (min vertex, max vertex, triangle, corner of the start, forward?).
+type HalfEdge = (u32, u32, u32, u8, bool);
+
 const ZERO_AREA_RELATIVE: f64 = 8.0 * f64::EPSILON;
 
 pub(super) fn validate(raw: RawMesh) -> Result<(InputMesh, MeshReport), InputDefect> {
@@ -230,7 +233,7 @@ pub(super) fn validate(raw: RawMesh) -> Result<(InputMesh, MeshReport), InputDef
 /// Edge-based checks in priority order: non-manifold edges, holes, pinch vertices, orientation.
 fn check_edges(n_vertices: usize, triangles: &[[u32; 3]]) -> Result<(), InputDefect> {
     // (min, max, triangle, corner index of the edge start, forward?)
-    let mut half: Vec<(u32, u32, u32, u8, bool)> = Vec::with_capacity(triangles.len() * 3);
+    let mut half: Vec<HalfEdge> = Vec::with_capacity(triangles.len() * 3);
     for (t, tri) in triangles.iter().enumerate() {
         for k in 0..3 {
             let (a, b) = (tri[k], tri[(k + 1) % 3]);
@@ -238,8 +241,7 @@ fn check_edges(n_vertices: usize, triangles: &[[u32; 3]]) -> Result<(), InputDef
         }
     }
     half.sort_unstable();
-    let groups: Vec<&[(u32, u32, u32, u8, bool)]> =
-        half.chunk_by(|x, y| x.0 == y.0 && x.1 == y.1).collect();
+    let groups: Vec<&[HalfEdge]> = half.chunk_by(|x, y| x.0 == y.0 && x.1 == y.1).collect();
 
     let non_manifold: Vec<[u32; 2]> = groups
         .iter()
@@ -326,7 +328,7 @@ fn check_edges(n_vertices: usize, triangles: &[[u32; 3]]) -> Result<(), InputDef
 
 /// Whether flips of some triangles can make every edge opposite-directed (2-colouring of the
 /// "must flip relative to each other" graph, per connected component).
-fn is_orientable(n_triangles: usize, groups: &[&[(u32, u32, u32, u8, bool)]]) -> bool {
+fn is_orientable(n_triangles: usize, groups: &[&[HalfEdge]]) -> bool {
     let mut adjacency: Vec<Vec<(u32, bool)>> = vec![Vec::new(); n_triangles];
     for g in groups {
         let (t0, t1) = (g[0].2, g[1].2);
