@@ -169,9 +169,14 @@ impl Engine {
             res: &mut self.res,
             config: &self.config,
         };
+        let body = |ctx: &mut Ctx<'_>| {
+            #[cfg(feature = "trace")]
+            let _span = tracing::info_span!("stage", name = desc.id.name()).entered();
+            ((desc.run)(ctx), crate::par::current_threads())
+        };
         let (result, threads) = match &self.pool {
-            Some(pool) => pool.install(|| ((desc.run)(&mut ctx), crate::par::current_threads())),
-            None => ((desc.run)(&mut ctx), crate::par::current_threads()),
+            Some(pool) => pool.install(|| body(&mut ctx)),
+            None => body(&mut ctx),
         };
         let wall = start.elapsed();
         let report = result.map_err(|source| Error::Stage {

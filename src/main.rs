@@ -61,6 +61,10 @@ struct BuildArgs {
     /// Continue on self-intersecting input (reported as a diagnostic) instead of rejecting it.
     #[arg(long)]
     allow_self_intersections: bool,
+    /// Write a Chrome/Perfetto timeline (one span per stage) to this file.
+    #[cfg(feature = "trace")]
+    #[arg(long, value_name = "FILE")]
+    trace: Option<PathBuf>,
     /// Set any config value, e.g. `--set mesh.self_intersections=warn` (repeatable).
     #[arg(long = "set", value_name = "SECTION.KEY=VALUE")]
     set: Vec<String>,
@@ -127,6 +131,16 @@ fn build(args: &BuildArgs) -> anyhow::Result<()> {
             println!("  note: {d}");
         }
     }
+    #[cfg(feature = "trace")]
+    let _trace_guard = args.trace.as_ref().map(|path| {
+        use tracing_subscriber::prelude::*;
+        let (layer, guard) = tracing_chrome::ChromeLayerBuilder::new()
+            .file(path)
+            .include_args(true)
+            .build();
+        tracing_subscriber::registry().with(layer).init();
+        guard
+    });
     let mut engine = Engine::new(mesh, config)?;
     if let Some(n) = args.threads {
         let pool = tsolid::par::thread_pool(n).context("cannot start the thread pool")?;
