@@ -1,15 +1,21 @@
 //! Screen the input surface: area, volume, triangle quality, self-intersections.
 //!
 //! Reads: `INPUT_MESH`, config `mesh`. Writes: `SURFACE_STATS`.
-//! Invariant: under the `reject` policy the input has no intersecting pair of non-adjacent
-//! triangles. Cost: O(n_triangles) for the statistics, parallel.
+//! Invariant: under the `reject` policy (default) the input has no intersecting triangle pair
+//! (exact test, see `mesh::self_intersect`: pairs without a common vertex meeting anywhere,
+//! pairs with a common vertex meeting beyond it, neighbours folded onto each other); a
+//! self-intersecting input fails with `InputDefect::SelfIntersections`. Under `warn` the pairs
+//! are counted in `SurfaceStats` and reported as a `self_intersections` diagnostic.
+//! Cost: O(n_triangles) for the statistics, O(n_triangles) expected for the grid screen
+//! (pairs per cell bounded for meshes with bounded triangle size ratio), parallel.
 
 use crate::access::Data;
-use crate::config::Config;
+use crate::config::{Config, SelfIntersectionPolicy};
+use crate::mesh::{self_intersections, InputDefect, MAX_LISTED};
 use crate::error::StageError;
 use crate::par;
 use crate::resources::SurfaceStats;
-use crate::stage::{Ctx, StageDesc, StageId, StageKind, StageReport};
+use crate::stage::{Ctx, Diagnostic, StageDesc, StageId, StageKind, StageReport};
 
 /// Descriptor.
 pub const DESC: StageDesc = StageDesc {
@@ -39,6 +45,25 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
         .fold(f64::INFINITY, f64::min);
     let edge_max = per_triangle.iter().map(|t| t.2).fold(0.0, f64::max);
     let min_quality = per_triangle.iter().map(|t| t.3).fold(1.0, f64::min);
+    let intersections = self_intersections(mesh, MAX_LISTED);
+    let mut diagnostics = Vec::new();
+    if intersections.count > 0 {
+        match ctx.config.mesh.self_intersections {
+            SelfIntersectionPolicy::Reject => {
+                return Err(StageError::Input(InputDefect::SelfIntersections {
+                    count: intersections.count,
+                    first: intersections.first,
+                }));
+            }
+            SelfIntersectionPolicy::Warn => diagnostics.push(Diagnostic::new(
+                "self_intersections",
+                format!(
+                    "{} pairs of triangles intersect (first pairs: {:?}); continuing because mesh.self_intersections = \"warn\"",
+                    intersections.count, intersections.first
+                ),
+            )),
+        }
+    }
     let stats = SurfaceStats {
         vertices: mesh.n_vertices(),
         edges: mesh.topology.n_edges(),
@@ -49,13 +74,13 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
         volume: mesh.volume(),
         edge_length: [edge_min, edge_max],
         min_quality,
-        self_intersecting_pairs: 0,
-        first_intersecting_pairs: Vec::new(),
+        self_intersecting_pairs: intersections.count,
+        first_intersecting_pairs: intersections.first,
     };
     let n_items = stats.triangles as u64;
     ctx.res.surface_stats = Some(stats);
     Ok(StageReport {
         n_items,
-        diagnostics: Vec::new(),
+        diagnostics,
     })
 }

@@ -6,9 +6,11 @@
 //! consistently inward-oriented mesh is flipped (with a diagnostic).
 
 pub mod fixtures;
+pub mod self_intersect;
 mod topology;
 mod validate;
 
+pub use self_intersect::{self_intersections, SelfIntersections};
 pub use topology::{MeshTopology, NO_TRIANGLE};
 
 use glam::DVec3;
@@ -36,7 +38,15 @@ pub struct InputMesh {
 impl InputMesh {
     /// Validates a raw mesh (see the module docs).
     pub fn from_raw(raw: RawMesh) -> Result<(InputMesh, MeshReport), InputDefect> {
-        validate::validate(raw)
+        validate::validate(raw, ReadHints::default())
+    }
+
+    /// [`InputMesh::from_raw`] with what the reader knows about the file (see [`ReadHints`]).
+    pub fn from_raw_with(
+        raw: RawMesh,
+        hints: ReadHints,
+    ) -> Result<(InputMesh, MeshReport), InputDefect> {
+        validate::validate(raw, hints)
     }
 
     /// Length of the bounding-box diagonal: the unit of every tolerance in tsolid.
@@ -91,6 +101,26 @@ impl Fingerprint for InputMesh {
     fn fingerprint(&self, h: &mut Fingerprinter) {
         self.positions.fingerprint(h);
         self.triangles.fingerprint(h);
+    }
+}
+
+/// What a reader knows about a file that the raw mesh does not show.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ReadHints {
+    /// Unreferenced vertices the reader already dropped (counted into
+    /// [`MeshReport::unreferenced_vertices`] and [`MeshReport::raw_vertices`]).
+    pub dropped_unreferenced: usize,
+    /// Whether the format stores shared vertices. When it does not (STL), welding is the normal
+    /// way to recover the connectivity and gets no diagnostic; the count is still reported.
+    pub shares_vertices: bool,
+}
+
+impl Default for ReadHints {
+    fn default() -> Self {
+        ReadHints {
+            dropped_unreferenced: 0,
+            shares_vertices: true,
+        }
     }
 }
 

@@ -4,7 +4,9 @@ use std::collections::HashMap;
 
 use glam::DVec3;
 
-use super::{signed_volume, InputDefect, InputMesh, MeshReport, MeshTopology, MAX_LISTED};
+use super::{
+    signed_volume, InputDefect, InputMesh, MeshReport, MeshTopology, ReadHints, MAX_LISTED,
+};
 use crate::io::RawMesh;
 use crate::stage::Diagnostic;
 
@@ -13,7 +15,10 @@ use crate::stage::Diagnostic;
 /// mesh in the test set, nefertiti, has quality 1.6e-3).
 const ZERO_AREA_RELATIVE: f64 = 8.0 * f64::EPSILON;
 
-pub(super) fn validate(raw: RawMesh) -> Result<(InputMesh, MeshReport), InputDefect> {
+pub(super) fn validate(
+    raw: RawMesh,
+    hints: ReadHints,
+) -> Result<(InputMesh, MeshReport), InputDefect> {
     let RawMesh {
         positions,
         triangles: raw_triangles,
@@ -92,12 +97,14 @@ pub(super) fn validate(raw: RawMesh) -> Result<(InputMesh, MeshReport), InputDef
         }
     }
     report.unreferenced_vertices = positions.len() - report.welded_vertices - kept.len();
+    report.unreferenced_vertices += hints.dropped_unreferenced;
+    report.raw_vertices += hints.dropped_unreferenced;
     let positions = kept;
     let mut triangles: Vec<[u32; 3]> = raw_triangles
         .iter()
         .map(|tri| tri.map(|v| new_index[canonical[v as usize] as usize]))
         .collect();
-    if report.welded_vertices > 0 {
+    if report.welded_vertices > 0 && hints.shares_vertices {
         report.diagnostics.push(Diagnostic::new(
             "welded_vertices",
             format!(
