@@ -11,8 +11,8 @@
 
 use crate::access::Data;
 use crate::config::{Config, SelfIntersectionPolicy};
-use crate::mesh::{self_intersections, InputDefect, MAX_LISTED};
 use crate::error::StageError;
+use crate::mesh::{self_intersections, InputDefect, MAX_LISTED};
 use crate::par;
 use crate::resources::SurfaceStats;
 use crate::stage::{Ctx, Diagnostic, StageDesc, StageId, StageKind, StageReport};
@@ -58,8 +58,8 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
             SelfIntersectionPolicy::Warn => diagnostics.push(Diagnostic::new(
                 "self_intersections",
                 format!(
-                    "{} pairs of triangles intersect (first pairs: {:?}); continuing because mesh.self_intersections = \"warn\"",
-                    intersections.count, intersections.first
+                    "{} pairs of triangles intersect ({} of them share a vertex and cross beyond it; first pairs: {:?}); continuing because mesh.self_intersections = \"warn\"",
+                    intersections.count, intersections.sharing_vertex, intersections.first
                 ),
             )),
         }

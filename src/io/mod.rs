@@ -336,30 +336,25 @@ fn sniff(path: &Path, bytes: &[u8]) -> Result<Format, ReadError> {
     if off::looks_off(bytes) {
         return Ok(Format::Off);
     }
+    // Not one of the self-identifying formats: OBJ content wins over another extension.
+    let text_obj = || text::head_non_text(bytes).is_none() && obj::looks_obj(bytes);
     match extension.as_str() {
         "obj" => Ok(Format::Obj),
+        _ if text_obj() => Ok(Format::Obj),
+        // Read as the extension says so that the error says what is wrong or missing.
         "off" => Ok(Format::Off),
-        "stl" => {
-            // Not a size-consistent binary STL and not ASCII: read as binary so that the error
-            // says what is missing.
-            Ok(Format::StlBinary)
-        }
+        "stl" => Ok(Format::StlBinary),
         "ply" => Ok(Format::PlyAscii),
-        _ => {
-            if text::first_non_text(bytes).is_none() && obj::looks_obj(bytes) {
-                return Ok(Format::Obj);
-            }
-            Err(ReadError::UnknownFormat {
-                path: path.to_path_buf(),
-                extension,
-                starts_with: bytes
-                    .iter()
-                    .take(16)
-                    .flat_map(|b| std::ascii::escape_default(*b))
-                    .map(char::from)
-                    .collect(),
-            })
-        }
+        _ => Err(ReadError::UnknownFormat {
+            path: path.to_path_buf(),
+            extension,
+            starts_with: bytes
+                .iter()
+                .take(16)
+                .flat_map(|b| std::ascii::escape_default(*b))
+                .map(char::from)
+                .collect(),
+        }),
     }
 }
 

@@ -136,10 +136,7 @@ fn check_last_line(path: &Path, bytes: &[u8]) -> Result<(), ReadError> {
     if bytes.ends_with(b"\n") {
         return Ok(());
     }
-    let start = bytes
-        .iter()
-        .rposition(|&b| b == b'\n')
-        .map_or(0, |p| p + 1);
+    let start = bytes.iter().rposition(|&b| b == b'\n').map_or(0, |p| p + 1);
     let Ok(last) = std::str::from_utf8(&bytes[start..]) else {
         return Ok(());
     };

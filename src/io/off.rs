@@ -89,7 +89,8 @@ pub(super) fn read(path: &Path, bytes: &[u8]) -> Result<RawMesh, ReadError> {
         counts = c.split_whitespace().collect();
     }
     let parse_count = |w: Option<&&str>| w.and_then(|w| w.parse::<usize>().ok());
-    let (Some(n_vertices), Some(n_faces)) = (parse_count(counts.first()), parse_count(counts.get(1)))
+    let (Some(n_vertices), Some(n_faces)) =
+        (parse_count(counts.first()), parse_count(counts.get(1)))
     else {
         return Err(syntax(
             counts_line,
@@ -105,9 +106,7 @@ pub(super) fn read(path: &Path, bytes: &[u8]) -> Result<RawMesh, ReadError> {
     };
     for k in 0..n_vertices {
         let Some((number, line)) = lines.next() else {
-            return Err(truncated(format!(
-                "{n_vertices} vertex lines, found {k}"
-            )));
+            return Err(truncated(format!("{n_vertices} vertex lines, found {k}")));
         };
         let mut xyz = [0.0; 3];
         let mut words = line.split_whitespace();
@@ -129,13 +128,7 @@ pub(super) fn read(path: &Path, bytes: &[u8]) -> Result<RawMesh, ReadError> {
         let mut words = line.split_whitespace();
         let n = match words.next().map(str::parse::<usize>) {
             Some(Ok(n)) if n >= 3 => n,
-            _ => {
-                return Err(syntax(
-                    number,
-                    "a face line `n i_1 … i_n` with n ≥ 3",
-                    line,
-                ))
-            }
+            _ => return Err(syntax(number, "a face line `n i_1 … i_n` with n ≥ 3", line)),
         };
         corners.clear();
         for _ in 0..n {
@@ -167,8 +160,7 @@ pub(super) fn read(path: &Path, bytes: &[u8]) -> Result<RawMesh, ReadError> {
             }
         }
         for j in 1..n - 1 {
-            raw.triangles
-                .push([corners[0], corners[j], corners[j + 1]]);
+            raw.triangles.push([corners[0], corners[j], corners[j + 1]]);
         }
     }
     if let Some(offset) = non_text {

@@ -189,13 +189,11 @@ fn parse_header(path: &Path, bytes: &[u8]) -> Result<Header, ReadError> {
                         (Some(count), Some(item), Some(name)) if count.is_integer() => {
                             (name.to_string(), Property::List { count, item })
                         }
-                        _ => {
-                            return Err(syntax(
-                                line_no,
-                                "`property list COUNT_TYPE ITEM_TYPE NAME` with an integer count type",
-                                line,
-                            ))
-                        }
+                        _ => return Err(syntax(
+                            line_no,
+                            "`property list COUNT_TYPE ITEM_TYPE NAME` with an integer count type",
+                            line,
+                        )),
                     }
                 } else {
                     match (words.get(1).and_then(|t| Scalar::parse(t)), words.get(2)) {
@@ -210,7 +208,11 @@ fn parse_header(path: &Path, bytes: &[u8]) -> Result<Header, ReadError> {
         }
     }
     let Some(format) = format else {
-        return Err(syntax(line_no, "a `format` line in the header", "end_header"));
+        return Err(syntax(
+            line_no,
+            "a `format` line in the header",
+            "end_header",
+        ));
     };
     Ok(Header {
         format,
@@ -365,12 +367,26 @@ fn read_ascii(
     };
     let mut words = Words::new(text);
     let last = header.lines + last_line(text);
-    let syntax = |line: usize, expected: &str, found: &str| ReadError::Syntax {
-        path: path.to_path_buf(),
-        format: Format::PlyAscii,
-        location: Location::Line(header.lines + line),
-        expected: expected.to_string(),
-        found: snippet(found),
+    let cut = !text.ends_with('\n');
+    let syntax = |line: usize, expected: &str, found: &str| {
+        if cut && header.lines + line == last {
+            return ReadError::Truncated {
+                path: path.to_path_buf(),
+                format: Format::PlyAscii,
+                location: Location::Line(last),
+                expected: format!(
+                    "{expected}, found {:?} at the end of the file",
+                    snippet(found)
+                ),
+            };
+        }
+        ReadError::Syntax {
+            path: path.to_path_buf(),
+            format: Format::PlyAscii,
+            location: Location::Line(header.lines + line),
+            expected: expected.to_string(),
+            found: snippet(found),
+        }
     };
     for (e, element) in header.elements.iter().enumerate() {
         for i in 0..element.count {
@@ -526,13 +542,14 @@ fn read_binary(
             if e == vertex {
                 sink.raw.positions.push(DVec3::from_array(sink.point));
             } else if e == face {
-                sink.finish_face().map_err(|(n, expected)| ReadError::Syntax {
-                    path: path.to_path_buf(),
-                    format: header.format,
-                    location: Location::Byte(face_start as u64),
-                    expected: expected.to_string(),
-                    found: format!("{n} vertices"),
-                })?;
+                sink.finish_face()
+                    .map_err(|(n, expected)| ReadError::Syntax {
+                        path: path.to_path_buf(),
+                        format: header.format,
+                        location: Location::Byte(face_start as u64),
+                        expected: expected.to_string(),
+                        found: format!("{n} vertices"),
+                    })?;
             }
         }
     }

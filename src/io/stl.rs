@@ -1,4 +1,6 @@
-//! STL, ASCII and binary. Facet normals are read and ignored (zero normals are fine). STL has
+//! STL, ASCII and binary. Coordinates are float32 in both (ASCII numbers are parsed as f32, so
+//! that both encodings of a mesh read identically). Facet normals are read and ignored (zero
+//! normals are fine). STL has
 //! no shared vertices: every facet brings its own three corners, which validation welds.
 
 use std::path::Path;
@@ -41,7 +43,9 @@ pub(super) fn read_binary(path: &Path, bytes: &[u8]) -> Result<RawMesh, ReadErro
             path: path.to_path_buf(),
             format: Format::StlBinary,
             location: Location::Byte(len),
-            expected: format!("an 80-byte header and a 4-byte facet count (84 bytes), found {len} bytes"),
+            expected: format!(
+                "an 80-byte header and a 4-byte facet count (84 bytes), found {len} bytes"
+            ),
         });
     };
     let needed = 84 + FACET * n;
@@ -61,7 +65,14 @@ pub(super) fn read_binary(path: &Path, bytes: &[u8]) -> Result<RawMesh, ReadErro
         positions: Vec::with_capacity(3 * n),
         triangles: Vec::with_capacity(n),
     };
-    let f32_at = |o: usize| f64::from(f32::from_le_bytes([bytes[o], bytes[o + 1], bytes[o + 2], bytes[o + 3]]));
+    let f32_at = |o: usize| {
+        f64::from(f32::from_le_bytes([
+            bytes[o],
+            bytes[o + 1],
+            bytes[o + 2],
+            bytes[o + 3],
+        ]))
+    };
     for facet in 0..n {
         let base = 84 + facet * FACET as usize + 12;
         for corner in 0..3 {
@@ -90,12 +101,28 @@ pub(super) fn read_ascii(path: &Path, bytes: &[u8]) -> Result<RawMesh, ReadError
         location: Location::Line(last_line(text)),
         expected: expected.to_string(),
     };
-    let syntax = |line: usize, expected: &str, found: &str| ReadError::Syntax {
-        path: path.to_path_buf(),
-        format: Format::StlAscii,
-        location: Location::Line(line),
-        expected: expected.to_string(),
-        found: snippet(found),
+    let cut = !text.ends_with('\n');
+    let n_lines = last_line(text);
+    let syntax = |line: usize, expected: &str, found: &str| {
+        if cut && line == n_lines {
+            // A word cut by the end of the file.
+            return ReadError::Truncated {
+                path: path.to_path_buf(),
+                format: Format::StlAscii,
+                location: Location::Line(line),
+                expected: format!(
+                    "{expected}, found {:?} at the end of the file",
+                    snippet(found)
+                ),
+            };
+        }
+        ReadError::Syntax {
+            path: path.to_path_buf(),
+            format: Format::StlAscii,
+            location: Location::Line(line),
+            expected: expected.to_string(),
+            found: snippet(found),
+        }
     };
     let mut words = Words::new(text);
     let mut raw = RawMesh::default();
@@ -110,8 +137,13 @@ pub(super) fn read_ascii(path: &Path, bytes: &[u8]) -> Result<RawMesh, ReadError
         let mut xyz = [0.0; 3];
         for c in &mut xyz {
             match words.next_word() {
-                Some((_, w)) if w.parse::<f64>().is_ok() => *c = w.parse().unwrap_or(0.0),
-                Some((line, w)) => return Err(syntax(line, &format!("3 numbers after `{what}`"), w)),
+                // STL stores float32: parse as f32 so ASCII and binary STL agree bit for bit.
+                Some((_, w)) if w.parse::<f32>().is_ok() => {
+                    *c = w.parse::<f32>().map(f64::from).unwrap_or(0.0)
+                }
+                Some((line, w)) => {
+                    return Err(syntax(line, &format!("3 numbers after `{what}`"), w))
+                }
                 None => return Err(truncated(&format!("3 numbers after `{what}`"))),
             }
         }
@@ -137,7 +169,11 @@ pub(super) fn read_ascii(path: &Path, bytes: &[u8]) -> Result<RawMesh, ReadError
                         }
                         Some((line, "endloop")) => {
                             if corners.len() < 3 {
-                                return Err(syntax(line, "at least 3 vertices before `endloop`", "endloop"));
+                                return Err(syntax(
+                                    line,
+                                    "at least 3 vertices before `endloop`",
+                                    "endloop",
+                                ));
                             }
                             break;
                         }
@@ -156,7 +192,9 @@ pub(super) fn read_ascii(path: &Path, bytes: &[u8]) -> Result<RawMesh, ReadError
                 match words.next_word() {
                     None => break,
                     Some((_, "solid")) => words.skip_rest_of_line(),
-                    Some((line, w)) => return Err(syntax(line, "`solid` or the end of the file", w)),
+                    Some((line, w)) => {
+                        return Err(syntax(line, "`solid` or the end of the file", w))
+                    }
                 }
             }
             Some((line, w)) => return Err(syntax(line, "`facet` or `endsolid`", w)),

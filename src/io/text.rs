@@ -96,4 +96,3 @@ impl<'a> Words<'a> {
         self.current = "".split_whitespace();
     }
 }
-

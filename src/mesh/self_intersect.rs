@@ -31,6 +31,9 @@ use crate::par;
 pub struct SelfIntersections {
     /// Number of intersecting triangle pairs.
     pub count: usize,
+    /// How many of them share a vertex (and meet beyond it). Screens that skip vertex-sharing
+    /// pairs (like `check_mesh.py --self-intersect`) find `count - sharing_vertex`.
+    pub sharing_vertex: usize,
     /// The first `max_listed` pairs `(i, j)`, `i < j`, in increasing order.
     pub first: Vec<(usize, usize)>,
 }
@@ -39,8 +42,16 @@ pub struct SelfIntersections {
 /// and lists the first `max_listed` of them in increasing order.
 pub fn self_intersections(mesh: &InputMesh, max_listed: usize) -> SelfIntersections {
     let pairs = intersecting_pairs(&mesh.positions, &mesh.triangles);
+    let sharing_vertex = pairs
+        .iter()
+        .filter(|&&(i, j)| {
+            let (a, b) = (mesh.triangles[i], mesh.triangles[j]);
+            a.iter().any(|v| b.contains(v))
+        })
+        .count();
     SelfIntersections {
         count: pairs.len(),
+        sharing_vertex,
         first: pairs.into_iter().take(max_listed).collect(),
     }
 }
@@ -68,7 +79,8 @@ pub fn intersecting_pairs(positions: &[DVec3], triangles: &[[u32; 3]]) -> Vec<(u
         let mut found = Vec::new();
         let end = ((block + 1) * BLOCK).min(grid.n_cells);
         for cell in block * BLOCK..end {
-            let members = &cells.members[cells.offsets[cell] as usize..cells.offsets[cell + 1] as usize];
+            let members =
+                &cells.members[cells.offsets[cell] as usize..cells.offsets[cell + 1] as usize];
             for (k, &i) in members.iter().enumerate() {
                 let bi = &boxes[i as usize];
                 for &j in &members[k + 1..] {
@@ -126,10 +138,15 @@ impl Grid {
         let mean_extent = extent_sum / n;
         let largest = size.max_element();
         // About one cell per triangle over the occupied box, but never smaller than a triangle.
-        let volume = size.x.max(largest * 1e-6) * size.y.max(largest * 1e-6) * size.z.max(largest * 1e-6);
+        let volume =
+            size.x.max(largest * 1e-6) * size.y.max(largest * 1e-6) * size.z.max(largest * 1e-6);
         let mut cell = (volume / n).cbrt().max(mean_extent);
         if !(cell.is_finite() && cell > 0.0) {
-            cell = if largest > 0.0 && largest.is_finite() { largest } else { 1.0 };
+            cell = if largest > 0.0 && largest.is_finite() {
+                largest
+            } else {
+                1.0
+            };
         }
         let mut dims = [0usize; 3];
         loop {
@@ -448,9 +465,15 @@ mod tests {
         // [0,1,2] and [1,0,3] are neighbours at a right angle: no overlap.
         assert!(intersecting_pairs(&positions, &[[0, 1, 2], [1, 0, 3]]).is_empty());
         // [0,1,2] and [1,0,4] are folded onto each other.
-        assert_eq!(intersecting_pairs(&positions, &[[0, 1, 2], [1, 0, 4]]), vec![(0, 1)]);
+        assert_eq!(
+            intersecting_pairs(&positions, &[[0, 1, 2], [1, 0, 4]]),
+            vec![(0, 1)]
+        );
         // Sharing vertex 0, the second one crosses the first beyond the shared vertex.
-        assert_eq!(intersecting_pairs(&positions, &[[0, 1, 2], [0, 5, 6]]), vec![(0, 1)]);
+        assert_eq!(
+            intersecting_pairs(&positions, &[[0, 1, 2], [0, 5, 6]]),
+            vec![(0, 1)]
+        );
         // Sharing vertex 0 and meeting only there.
         assert!(intersecting_pairs(&positions, &[[0, 1, 2], [0, 3, 5]]).is_empty());
     }
