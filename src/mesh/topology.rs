@@ -2,6 +2,9 @@
 
 use crate::access::{Fingerprint, Fingerprinter};
 
+/// A half-edge `(min vertex, max vertex, triangle, corner, min→max?)`.
+pub(crate) type HalfEdge = (u32, u32, u32, u8, bool);
+
 /// Marker for "no triangle" in adjacency arrays.
 pub const NO_TRIANGLE: u32 = u32::MAX;
 
@@ -34,21 +37,23 @@ impl MeshTopology {
     /// Builds the adjacency of a mesh already known to be a closed, consistently oriented
     /// 2-manifold (every undirected edge in exactly two triangles, once in each direction).
     pub fn build(n_vertices: usize, triangles: &[[u32; 3]]) -> MeshTopology {
-        // Half-edges sorted by (min, max, direction) give each undirected edge as two
-        // consecutive entries.
-        let mut half: Vec<(u32, u32, u32, u8)> = Vec::with_capacity(triangles.len() * 3);
-        for (t, tri) in triangles.iter().enumerate() {
-            for k in 0..3 {
-                let (a, b) = (tri[k], tri[(k + 1) % 3]);
-                half.push((
-                    a.min(b),
-                    a.max(b),
-                    t as u32,
-                    k as u8 | if a < b { 0 } else { 4 },
-                ));
-            }
-        }
-        half.sort_unstable();
+        let half = sorted_half_edges(n_vertices, triangles);
+        Self::from_sorted_half_edges(n_vertices, triangles, half)
+    }
+
+    /// [`MeshTopology::build`] from the output of `sorted_half_edges` (validation has it
+    /// already).
+    pub(crate) fn from_sorted_half_edges(
+        n_vertices: usize,
+        triangles: &[[u32; 3]],
+        half: Vec<HalfEdge>,
+    ) -> MeshTopology {
+        // Half-edges sorted by (min, max, …) give each undirected edge as two consecutive
+        // entries.
+        let half: Vec<(u32, u32, u32, u8)> = half
+            .into_iter()
+            .map(|(a, b, t, k, forward)| (a, b, t, k | if forward { 0 } else { 4 }))
+            .collect();
         let mut edges = Vec::with_capacity(half.len() / 2);
         let mut edge_triangles = Vec::with_capacity(half.len() / 2);
         let mut triangle_edges = vec![[u32::MAX; 3]; triangles.len()];
@@ -99,8 +104,9 @@ impl MeshTopology {
         let mut fill = vertex_neighbor_offsets.clone();
         let mut vertex_neighbors = vec![0u32; edges.len() * 2];
         let mut vertex_neighbor_edges = vec![0u32; edges.len() * 2];
-        // Edges are sorted by (a, b), so each vertex's list comes out sorted for the `a` side;
-        // the `b` side is sorted afterwards.
+        // Edges are sorted by (a, b) with a < b, so vertex v first receives its neighbours
+        // a < v (from edges (a, v), in increasing a), then its neighbours b > v (from edges
+        // (v, b), in increasing b): every list comes out sorted.
         for (e, &[a, b]) in edges.iter().enumerate() {
             for (v, w) in [(a, b), (b, a)] {
                 let slot = fill[v as usize] as usize;
@@ -109,23 +115,6 @@ impl MeshTopology {
                 fill[v as usize] += 1;
             }
         }
-        for v in 0..n_vertices {
-            let (lo, hi) = (
-                vertex_neighbor_offsets[v] as usize,
-                vertex_neighbor_offsets[v + 1] as usize,
-            );
-            let mut pairs: Vec<(u32, u32)> = vertex_neighbors[lo..hi]
-                .iter()
-                .copied()
-                .zip(vertex_neighbor_edges[lo..hi].iter().copied())
-                .collect();
-            pairs.sort_unstable();
-            for (k, (w, e)) in pairs.into_iter().enumerate() {
-                vertex_neighbors[lo + k] = w;
-                vertex_neighbor_edges[lo + k] = e;
-            }
-        }
-
         MeshTopology {
             edges,
             edge_triangles,
@@ -173,4 +162,43 @@ impl Fingerprint for MeshTopology {
         self.edges.fingerprint(h);
         self.edge_triangles.fingerprint(h);
     }
+}
+
+/// The half-edges `(min, max, triangle, corner, min→max?)` of `triangles` (edge `k` of a
+/// triangle joins its corners `k` and `k + 1`), sorted by `(min, max, triangle, corner)`:
+/// a counting sort by the smaller vertex, then an insertion sort of each (short) bucket.
+pub(crate) fn sorted_half_edges(n_vertices: usize, triangles: &[[u32; 3]]) -> Vec<HalfEdge> {
+    let mut offsets = vec![0u32; n_vertices + 1];
+    for tri in triangles {
+        for k in 0..3 {
+            let (a, b) = (tri[k], tri[(k + 1) % 3]);
+            offsets[a.min(b) as usize + 1] += 1;
+        }
+    }
+    for v in 0..n_vertices {
+        offsets[v + 1] += offsets[v];
+    }
+    let mut fill = offsets.clone();
+    let mut half = vec![(0u32, 0u32, 0u32, 0u8, false) as HalfEdge; triangles.len() * 3];
+    for (t, tri) in triangles.iter().enumerate() {
+        for k in 0..3 {
+            let (a, b) = (tri[k], tri[(k + 1) % 3]);
+            let slot = &mut fill[a.min(b) as usize];
+            half[*slot as usize] = (a.min(b), a.max(b), t as u32, k as u8, a < b);
+            *slot += 1;
+        }
+    }
+    // Within a bucket the entries are in (triangle, corner) order; a stable sort by the larger
+    // vertex gives the full order.
+    for v in 0..n_vertices {
+        let bucket = &mut half[offsets[v] as usize..offsets[v + 1] as usize];
+        for i in 1..bucket.len() {
+            let mut j = i;
+            while j > 0 && bucket[j - 1].1 > bucket[j].1 {
+                bucket.swap(j - 1, j);
+                j -= 1;
+            }
+        }
+    }
+    half
 }

@@ -4,6 +4,7 @@ use std::collections::HashMap;
 
 use glam::DVec3;
 
+use super::topology::HalfEdge;
 use super::{
     signed_volume, InputDefect, InputMesh, MeshReport, MeshTopology, ReadHints, MAX_LISTED,
 };
@@ -71,7 +72,8 @@ pub(super) fn validate(
 
     // Weld exactly coincident vertices (bit patterns, with -0.0 read as 0.0).
     let mut canonical = vec![0u32; positions.len()];
-    let mut first_at: HashMap<[u64; 3], u32> = HashMap::with_capacity(positions.len());
+    let mut first_at: HashMap<[u64; 3], u32, FastHash> =
+        HashMap::with_capacity_and_hasher(positions.len(), FastHash::default());
     for (i, p) in positions.iter().enumerate() {
         let key = (*p + DVec3::ZERO).to_array().map(f64::to_bits);
         let slot = *first_at.entry(key).or_insert(i as u32);
@@ -156,16 +158,7 @@ pub(super) fn validate(
         });
     }
 
-    let mut by_vertex_set: Vec<([u32; 3], usize)> = triangles
-        .iter()
-        .enumerate()
-        .map(|(t, tri)| {
-            let mut key = *tri;
-            key.sort_unstable();
-            (key, t)
-        })
-        .collect();
-    by_vertex_set.sort_unstable();
+    let by_vertex_set = sorted_vertex_sets(positions.len(), &triangles);
     let duplicates: Vec<(usize, usize)> = by_vertex_set
         .windows(2)
         .filter(|w| w[0].0 == w[1].0)
@@ -179,9 +172,9 @@ pub(super) fn validate(
     }
     drop(by_vertex_set);
 
-    check_edges(positions.len(), &triangles)?;
+    let half = check_edges(positions.len(), &triangles)?;
 
-    let topology = MeshTopology::build(positions.len(), &triangles);
+    let topology = MeshTopology::from_sorted_half_edges(positions.len(), &triangles, half);
     let components = triangle_components(&triangles, &topology);
     if components.len() > 1 {
         return Err(InputDefect::MultipleComponents {
@@ -234,19 +227,50 @@ pub(super) fn validate(
     ))
 }
 
-/// Edge-based checks in priority order: non-manifold edges, holes, pinch vertices, orientation.
-fn check_edges(n_vertices: usize, triangles: &[[u32; 3]]) -> Result<(), InputDefect> {
-    // (min, max, triangle, corner index of the edge start, forward?)
-    let mut half: Vec<(u32, u32, u32, u8, bool)> = Vec::with_capacity(triangles.len() * 3);
-    for (t, tri) in triangles.iter().enumerate() {
-        for k in 0..3 {
-            let (a, b) = (tri[k], tri[(k + 1) % 3]);
-            half.push((a.min(b), a.max(b), t as u32, k as u8, a < b));
+/// Each triangle's sorted vertex triple with its index, sorted by (triple, index): a counting
+/// sort by the smallest vertex, then an insertion sort of each short bucket.
+fn sorted_vertex_sets(n_vertices: usize, triangles: &[[u32; 3]]) -> Vec<([u32; 3], usize)> {
+    let keys: Vec<[u32; 3]> = triangles
+        .iter()
+        .map(|tri| {
+            let mut key = *tri;
+            key.sort_unstable();
+            key
+        })
+        .collect();
+    let mut offsets = vec![0u32; n_vertices + 1];
+    for key in &keys {
+        offsets[key[0] as usize + 1] += 1;
+    }
+    for v in 0..n_vertices {
+        offsets[v + 1] += offsets[v];
+    }
+    let mut fill = offsets.clone();
+    let mut sorted = vec![([0u32; 3], 0usize); keys.len()];
+    for (t, key) in keys.into_iter().enumerate() {
+        let slot = &mut fill[key[0] as usize];
+        sorted[*slot as usize] = (key, t);
+        *slot += 1;
+    }
+    for v in 0..n_vertices {
+        let bucket = &mut sorted[offsets[v] as usize..offsets[v + 1] as usize];
+        for i in 1..bucket.len() {
+            let mut j = i;
+            while j > 0 && bucket[j - 1].0 > bucket[j].0 {
+                bucket.swap(j - 1, j);
+                j -= 1;
+            }
         }
     }
-    half.sort_unstable();
-    let groups: Vec<&[(u32, u32, u32, u8, bool)]> =
-        half.chunk_by(|x, y| x.0 == y.0 && x.1 == y.1).collect();
+    sorted
+}
+
+/// Edge-based checks in priority order: non-manifold edges, holes, pinch vertices, orientation.
+/// Returns the sorted half-edges for [`MeshTopology::from_sorted_half_edges`].
+fn check_edges(n_vertices: usize, triangles: &[[u32; 3]]) -> Result<Vec<HalfEdge>, InputDefect> {
+    // (min, max, triangle, corner index of the edge start, forward?)
+    let half = super::topology::sorted_half_edges(n_vertices, triangles);
+    let groups: Vec<&[HalfEdge]> = half.chunk_by(|x, y| x.0 == y.0 && x.1 == y.1).collect();
 
     let non_manifold: Vec<[u32; 2]> = groups
         .iter()
@@ -285,15 +309,21 @@ fn check_edges(n_vertices: usize, triangles: &[[u32; 3]]) -> Result<(), InputDef
 
     // Fans: corners (t, k) around a vertex joined across the edges that contain the vertex.
     let mut corners = UnionFind::new(triangles.len() * 3);
-    let corner_of = |t: u32, v: u32| -> usize {
-        let tri = triangles[t as usize];
-        let k = tri.iter().position(|&w| w == v).unwrap_or(0);
-        t as usize * 3 + k
+    // Half-edge k of triangle t runs from corner k to corner k + 1; `forward` says whether
+    // that is from the smaller vertex to the larger.
+    let corners_of = |h: &HalfEdge| -> (usize, usize) {
+        let (t, k) = (h.2 as usize, usize::from(h.3));
+        let (from, to) = (t * 3 + k, t * 3 + (k + 1) % 3);
+        if h.4 {
+            (from, to)
+        } else {
+            (to, from)
+        }
     };
     for g in &groups {
-        let (a, b, t0, t1) = (g[0].0, g[0].1, g[0].2, g[1].2);
-        corners.union(corner_of(t0, a), corner_of(t1, a));
-        corners.union(corner_of(t0, b), corner_of(t1, b));
+        let ((a0, b0), (a1, b1)) = (corners_of(&g[0]), corners_of(&g[1]));
+        corners.union(a0, a1);
+        corners.union(b0, b1);
     }
     let mut fans_per_vertex = vec![0u32; n_vertices];
     let mut seen_root = vec![false; triangles.len() * 3];
@@ -328,12 +358,13 @@ fn check_edges(n_vertices: usize, triangles: &[[u32; 3]]) -> Result<(), InputDef
             first: same_direction.into_iter().take(MAX_LISTED).collect(),
         });
     }
-    Ok(())
+    drop(groups);
+    Ok(half)
 }
 
 /// Whether flips of some triangles can make every edge opposite-directed (2-colouring of the
 /// "must flip relative to each other" graph, per connected component).
-fn is_orientable(n_triangles: usize, groups: &[&[(u32, u32, u32, u8, bool)]]) -> bool {
+fn is_orientable(n_triangles: usize, groups: &[&[HalfEdge]]) -> bool {
     let mut adjacency: Vec<Vec<(u32, bool)>> = vec![Vec::new(); n_triangles];
     for g in groups {
         let (t0, t1) = (g[0].2, g[1].2);
@@ -372,14 +403,39 @@ fn triangle_components(triangles: &[[u32; 3]], topology: &MeshTopology) -> Vec<u
     for pair in &topology.edge_triangles {
         sets.union(pair[0] as usize, pair[1] as usize);
     }
-    let mut counts: HashMap<usize, usize> = HashMap::new();
+    let mut counts = vec![0usize; triangles.len()];
     for t in 0..triangles.len() {
-        *counts.entry(sets.find(t)).or_insert(0) += 1;
+        counts[sets.find(t)] += 1;
     }
-    let mut sizes: Vec<usize> = counts.into_values().collect();
+    let mut sizes: Vec<usize> = counts.into_iter().filter(|&c| c > 0).collect();
     sizes.sort_unstable_by(|a, b| b.cmp(a));
     sizes
 }
+
+/// A multiply-rotate hasher for the weld map (keys are f64 bit patterns; no DoS concern, and
+/// SipHash costs more than the rest of the weld).
+#[derive(Default, Clone, Copy)]
+struct FastHasher(u64);
+
+impl std::hash::Hasher for FastHasher {
+    fn finish(&self) -> u64 {
+        // The multiply only mixes low bits upwards; fold the high bits back down.
+        let x = self.0 ^ (self.0 >> 32);
+        x.wrapping_mul(0x94_d0_49_bb_13_31_11_eb) ^ (x >> 29)
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for chunk in bytes.chunks(8) {
+            let mut word = [0u8; 8];
+            word[..chunk.len()].copy_from_slice(chunk);
+            self.write_u64(u64::from_le_bytes(word));
+        }
+    }
+    fn write_u64(&mut self, x: u64) {
+        self.0 = (self.0.rotate_left(5) ^ x).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
+    }
+}
+
+type FastHash = std::hash::BuildHasherDefault<FastHasher>;
 
 /// Disjoint sets with path halving and union by size.
 pub(crate) struct UnionFind {
