@@ -15,13 +15,13 @@ pub enum Error {
     #[error(transparent)]
     Read(#[from] ReadError),
     /// The input mesh is not a closed genus-zero 2-manifold (or is otherwise unusable).
-    #[error("invalid input mesh: {0}")]
+    #[error("invalid input mesh")]
     InvalidInput(#[from] InputDefect),
     /// A configuration value was rejected.
     #[error(transparent)]
     Config(#[from] ConfigError),
     /// A stage failed.
-    #[error("stage {stage} failed: {source}")]
+    #[error("stage {stage} failed")]
     Stage {
         /// The stage that failed.
         stage: StageId,

@@ -94,11 +94,7 @@ fn main() -> ExitCode {
 }
 
 fn load(path: &Path) -> anyhow::Result<(InputMesh, MeshReport)> {
-    let raw = tsolid::io::read_mesh(path).map_err(Error::from)?;
-    let loaded = InputMesh::from_raw(raw)
-        .map_err(Error::from)
-        .with_context(|| format!("{} is not a usable mesh", path.display()))?;
-    Ok(loaded)
+    tsolid::io::load_mesh(path).with_context(|| format!("{} is not a usable mesh", path.display()))
 }
 
 fn build(args: &BuildArgs) -> anyhow::Result<()> {

@@ -1,6 +1,10 @@
 //! Shared test helpers: fixtures from tests/data, access checking, assertions.
 #![allow(dead_code)] // Each test binary uses a different subset of the helpers.
 
+pub mod formats;
+#[allow(unused_imports)] // Only the input tests use the format writers.
+pub use formats::*;
+
 use std::path::PathBuf;
 
 use tsolid::access::{changed, fingerprints};
