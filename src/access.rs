@@ -24,6 +24,15 @@ bitflags! {
         const SURFACE_STATS = 1 << 1;
         /// Resource `surface_map`: ∂[0,1]³ → input surface. // => subdivide_octree and later
         const SURFACE_MAP = 1 << 2;
+        /// T-mesh structure (node keys, parametric coordinates, boundary flags, hanging
+        /// nodes; elements, faces, edges) and resource `octree_index`. // => every later stage
+        const TMESH = 1 << 3;
+        /// Component `PhysCoord` of the nodes. // => relocate_interior, measure_error, pillow
+        const NODE_PHYS = 1 << 4;
+        /// Component `NodeKind`. // => pillow, classify_nodes, infer_knots
+        const NODE_KIND = 1 << 5;
+        /// Resource `octree_report`: boundary-face surface error and T-mesh sizes. // => report
+        const APPROX_ERROR = 1 << 6;
     }
 }
 
@@ -240,7 +249,7 @@ where
 /// Tests call it before and after each stage; a changed hash for a bit the stage did not
 /// declare in `writes` is an access violation.
 pub fn fingerprint(world: &World, res: &Resources, bit: Data) -> u64 {
-    let _ = world;
+    use crate::components as c;
     let mut h = Fingerprinter::new();
     match bit {
         b if b == Data::INPUT_MESH => res.input_mesh.fingerprint(&mut h),
@@ -248,6 +257,27 @@ pub fn fingerprint(world: &World, res: &Resources, bit: Data) -> u64 {
         b if b == Data::SURFACE_MAP => {
             h.u64(res.surface_map.as_ref().map_or(0, |m| m.fingerprint()))
         }
+        b if b == Data::TMESH => {
+            res.octree_index.fingerprint(&mut h);
+            fingerprint_component::<c::NodeKey>(world, &mut h);
+            fingerprint_component::<c::ParamCoord>(world, &mut h);
+            fingerprint_component::<c::BoundaryFlags>(world, &mut h);
+            fingerprint_component::<c::HangingOn>(world, &mut h);
+            fingerprint_component::<c::OctreeCell>(world, &mut h);
+            fingerprint_component::<c::ElementNodes>(world, &mut h);
+            fingerprint_component::<c::ElementHanging>(world, &mut h);
+            fingerprint_component::<c::FaceCell>(world, &mut h);
+            fingerprint_component::<c::FaceNodes>(world, &mut h);
+            fingerprint_component::<c::FaceElements>(world, &mut h);
+            fingerprint_component::<c::FaceHanging>(world, &mut h);
+            fingerprint_component::<c::BoundaryFace>(world, &mut h);
+            fingerprint_component::<c::EdgeCell>(world, &mut h);
+            fingerprint_component::<c::EdgeNodes>(world, &mut h);
+            fingerprint_component::<c::KnotInterval>(world, &mut h);
+        }
+        b if b == Data::NODE_PHYS => fingerprint_component::<c::PhysCoord>(world, &mut h),
+        b if b == Data::NODE_KIND => fingerprint_component::<c::NodeKind>(world, &mut h),
+        b if b == Data::APPROX_ERROR => res.octree_report.fingerprint(&mut h),
         _ => h.u64(u64::MAX),
     }
     h.finish()

@@ -13,6 +13,9 @@ pub struct Config {
     /// Input screening (`screen_mesh`).
     #[serde(default = "MeshConfig::paper_defaults")]
     pub mesh: MeshConfig,
+    /// Adaptive octree (`subdivide_octree` … `measure_error`).
+    #[serde(default = "RefineConfig::paper_defaults")]
+    pub refine: RefineConfig,
 }
 
 impl Config {
@@ -20,12 +23,14 @@ impl Config {
     pub fn paper_defaults() -> Self {
         Config {
             mesh: MeshConfig::paper_defaults(),
+            refine: RefineConfig::paper_defaults(),
         }
     }
 
     /// Checks every parameter; the error names the first offending one.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        self.mesh.validate()
+        self.mesh.validate()?;
+        self.refine.validate()
     }
 
     /// Sets `section.key` to `value` (parsed as JSON, or taken as a string when it does not
@@ -82,6 +87,74 @@ impl MeshConfig {
 
     fn validate(&self) -> Result<(), ConfigError> {
         Ok(())
+    }
+}
+
+/// Section `refine`: the adaptive strongly balanced octree of §3.2.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RefineConfig {
+    /// ε of §3.2, relative to the bounding-box diagonal: a boundary element is split while
+    /// the two-sided distance between one of its boundary faces and the surface exceeds
+    /// ε · diagonal (`--eps`). Default 2e-3: the paper does not state ε. For a sphere the
+    /// measure gives ≈ 0.18 · 4^-L · diagonal at boundary level L, so 2e-3 puts a round
+    /// model at level 4 (≈ 1.5 k boundary nodes, ≈ 3 k octree nodes, ≈ 4.5 k with the pillow
+    /// layer) and models with features a few times smaller than the whole at levels 4–5,
+    /// the range of the paper's Table 1 (4,794–16,568 T-mesh nodes). To be calibrated on
+    /// the real maps.
+    pub eps: f64,
+    /// Level of the uniform octree refinement starts from. Default 0: the paper starts from
+    /// the unit cube.
+    pub min_level: u8,
+    /// No element is split beyond this level (`--max-level`, paper: "a multi-resolution
+    /// solid T-spline by choosing different octree levels"); faces still above ε at the cap
+    /// are reported as a diagnostic. Default 10; at most 20 (integer coordinates).
+    pub max_level: u8,
+    /// Refinement stops with an error instead of producing more elements. Default 10⁶
+    /// (≈ 1 GB of T-mesh entities).
+    pub max_elements: u64,
+}
+
+impl RefineConfig {
+    /// Defaults (see the field docs).
+    pub fn paper_defaults() -> Self {
+        RefineConfig {
+            eps: 2e-3,
+            min_level: 0,
+            max_level: 10,
+            max_elements: 1_000_000,
+        }
+    }
+
+    fn validate(&self) -> Result<(), ConfigError> {
+        check_range(
+            "refine.eps",
+            self.eps,
+            1e-9,
+            1.0,
+            "0 < eps ≤ 1 (relative to the bbox diagonal)",
+        )?;
+        check_range(
+            "refine.max_level",
+            f64::from(self.max_level),
+            0.0,
+            f64::from(crate::components::MAX_LEVEL),
+            "max_level ≤ 20",
+        )?;
+        check_range(
+            "refine.min_level",
+            f64::from(self.min_level),
+            0.0,
+            f64::from(self.max_level),
+            "min_level ≤ max_level",
+        )?;
+        check_range(
+            "refine.max_elements",
+            self.max_elements as f64,
+            8f64.powi(i32::from(self.min_level)),
+            f64::MAX,
+            "max_elements ≥ 8^min_level (the uniform start)",
+        )
     }
 }
 
@@ -144,6 +217,34 @@ pub fn check_range(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn refine_rejects_bad_values() {
+        let bad = |f: fn(&mut RefineConfig)| {
+            let mut config = Config::paper_defaults();
+            f(&mut config.refine);
+            match config.validate() {
+                Err(ConfigError::OutOfRange { parameter, .. }) => parameter,
+                other => panic!("expected OutOfRange, got {other:?}"),
+            }
+        };
+        assert_eq!(bad(|r| r.eps = 0.0), "refine.eps");
+        assert_eq!(bad(|r| r.eps = -1e-3), "refine.eps");
+        assert_eq!(bad(|r| r.eps = f64::NAN), "refine.eps");
+        assert_eq!(bad(|r| r.max_level = 21), "refine.max_level");
+        assert_eq!(bad(|r| r.min_level = 11), "refine.min_level");
+        assert_eq!(
+            bad(|r| {
+                r.min_level = 3;
+                r.max_elements = 511;
+            }),
+            "refine.max_elements"
+        );
+        assert!(Config::paper_defaults().validate().is_ok());
+        let mut config = Config::paper_defaults();
+        config.set("refine.max_level", "5").unwrap();
+        assert_eq!(config.refine.max_level, 5);
+    }
 
     #[test]
     fn set_changes_one_key_and_rejects_unknown_ones() {

@@ -6,6 +6,7 @@ use crate::access::Data;
 use crate::config::ConfigError;
 use crate::io::ReadError;
 use crate::mesh::InputDefect;
+use crate::octree::OctreeError;
 use crate::stage::StageId;
 
 /// Everything that can go wrong in the library.
@@ -67,6 +68,9 @@ pub enum StageError {
     /// The stage found a defect of the input (e.g. self-intersections under the `reject` policy).
     #[error(transparent)]
     Input(#[from] InputDefect),
+    /// The adaptive octree stages failed (guards, missing map).
+    #[error(transparent)]
+    Octree(#[from] OctreeError),
     /// A stage produced non-finite values.
     #[error("{n_entities} non-finite values in {data:?}")]
     NonFinite {

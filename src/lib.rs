@@ -30,12 +30,14 @@
 #![warn(missing_docs)]
 
 pub mod access;
+pub mod components;
 pub mod config;
 pub mod engine;
 pub mod error;
 pub mod io;
 pub mod math;
 pub mod mesh;
+pub mod octree;
 pub mod par;
 pub mod profile;
 pub mod resources;

@@ -31,6 +31,14 @@ macro_rules! stage_ids {
 stage_ids! {
     /// Surface statistics and the self-intersection screen of the input mesh.
     ScreenMesh => "screen_mesh",
+    /// Adaptive strongly balanced octree of the unit cube and the T-mesh entities (§3.2).
+    SubdivideOctree => "subdivide_octree",
+    /// Boundary nodes onto the surface through the inverse map (§3.2).
+    ProjectBoundary => "project_boundary",
+    /// Interior nodes by edge, face and body averages, coarse to fine (§3.2).
+    RelocateInterior => "relocate_interior",
+    /// Two-sided surface error of the boundary faces and the octree report (§3.2).
+    MeasureError => "measure_error",
 }
 
 impl StageId {

@@ -1,6 +1,7 @@
 //! Reading meshes from files and writing outputs atomically.
 
 mod obj;
+pub mod tmesh;
 pub mod vtu;
 
 use std::path::{Path, PathBuf};

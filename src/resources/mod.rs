@@ -3,9 +3,13 @@
 //! One plain struct with typed fields (not a type map); each field names the stage that writes
 //! it and its [`crate::Data`] bit.
 
+mod octree_index;
+mod radial_map;
 mod surface_map;
 mod surface_stats;
 
+pub use octree_index::{NodesByKind, OctreeIndex, OctreeReport, RefinementSummary};
+pub use radial_map::{RadialMap, RadialShape};
 pub use surface_map::{CubeSurfaceMap, SurfaceSample};
 pub use surface_stats::SurfaceStats;
 
@@ -22,6 +26,10 @@ pub struct Resources {
     pub surface_stats: Option<SurfaceStats>,
     /// [`crate::Data::SURFACE_MAP`]: written by `map_patches` (or by an embedder).
     pub surface_map: Option<Arc<dyn CubeSurfaceMap>>,
+    /// [`crate::Data::TMESH`]: key → entity lookups, written by `subdivide_octree`.
+    pub octree_index: Option<OctreeIndex>,
+    /// [`crate::Data::APPROX_ERROR`]: the octree report, written by `measure_error`.
+    pub octree_report: Option<OctreeReport>,
 }
 
 impl Resources {
@@ -31,6 +39,8 @@ impl Resources {
             input_mesh,
             surface_stats: None,
             surface_map: None,
+            octree_index: None,
+            octree_report: None,
         }
     }
 }

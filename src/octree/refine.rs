@@ -1,0 +1,134 @@
+//! The adaptive refinement loop of §3.2: split boundary elements while a boundary face is
+//! farther than ε from the surface, with strong balance after every pass.
+
+use std::collections::HashMap;
+
+use glam::DVec3;
+
+use super::key::CellKey;
+use super::surface_error::{face_error, BoundarySquare, SampleIndex};
+use super::tree::Octree;
+use super::OctreeError;
+use crate::components::UNIT;
+use crate::config::RefineConfig;
+use crate::math::cube::CubeFace;
+use crate::par;
+use crate::resources::CubeSurfaceMap;
+
+/// The result of [`adaptive_refine`].
+#[derive(Debug, Clone)]
+pub struct RefineOutcome {
+    /// The strongly balanced octree.
+    pub tree: Octree,
+    /// Passes run.
+    pub passes: u32,
+    /// Boundary faces above ε whose element is at `max_level`.
+    pub capped_faces: u64,
+    /// Finest leaf level.
+    pub max_level_reached: u8,
+}
+
+/// The boundary faces of a leaf (cube faces it touches).
+pub fn leaf_boundary_faces(leaf: CellKey) -> impl Iterator<Item = CubeFace> {
+    let last = (1u32 << leaf.level) - 1;
+    CubeFace::ALL.into_iter().filter(move |f| {
+        let i = leaf.ijk[f.axis()];
+        if f.side() == 0 {
+            i == 0
+        } else {
+            i == last
+        }
+    })
+}
+
+/// The square of boundary face `face` of `leaf`, in cube coordinates.
+pub fn leaf_square(leaf: CellKey, face: CubeFace) -> BoundarySquare {
+    let [u, v] = super::topology::plane_axes(face.axis());
+    let o = leaf.origin();
+    let unit = f64::from(UNIT);
+    BoundarySquare {
+        face,
+        lo: [f64::from(o[u]) / unit, f64::from(o[v]) / unit],
+        size: f64::from(leaf.size()) / unit,
+    }
+}
+
+/// The projected corners of a boundary square, in `FaceNodes` order.
+pub fn projected_corners(map: &dyn CubeSurfaceMap, square: BoundarySquare) -> [DVec3; 4] {
+    [(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)]
+        .map(|(s, t)| map.surface_point(square.cube_point(s, t)))
+}
+
+/// Runs the refinement loop from the uniform octree at `config.min_level`: each pass
+/// measures the boundary faces not measured yet (in parallel), marks every boundary leaf
+/// below `max_level` with a face error above `eps · diagonal`, splits the marks and restores
+/// strong balance. Stops when nothing is marked; fails when the element count would exceed
+/// `max_elements`.
+pub fn adaptive_refine(
+    map: &dyn CubeSurfaceMap,
+    samples: &SampleIndex,
+    config: &RefineConfig,
+    diagonal: f64,
+) -> Result<RefineOutcome, OctreeError> {
+    let tol = config.eps * diagonal;
+    let mut tree = Octree::uniform(config.min_level);
+    let mut errors: HashMap<(CellKey, CubeFace), f64> = HashMap::new();
+    let mut passes = 0;
+    loop {
+        passes += 1;
+        let leaves = tree.sorted_leaves();
+        let todo: Vec<(CellKey, CubeFace)> = leaves
+            .iter()
+            .flat_map(|&leaf| leaf_boundary_faces(leaf).map(move |f| (leaf, f)))
+            .filter(|k| !errors.contains_key(k))
+            .collect();
+        let measured = par::map(&todo, |&(leaf, f)| {
+            let square = leaf_square(leaf, f);
+            face_error(map, samples, square, &projected_corners(map, square))
+        });
+        for (k, e) in todo.into_iter().zip(measured) {
+            errors.insert(k, e?);
+        }
+        let mut marks = Vec::new();
+        let mut capped_faces = 0u64;
+        for &leaf in &leaves {
+            let above = leaf_boundary_faces(leaf)
+                .filter(|&f| errors.get(&(leaf, f)).is_some_and(|&e| e > tol))
+                .count() as u64;
+            if above == 0 {
+                continue;
+            }
+            if leaf.level < config.max_level {
+                marks.push(leaf);
+            } else {
+                capped_faces += above;
+            }
+        }
+        let max_level_reached = leaves.iter().map(|k| k.level).max().unwrap_or(0);
+        if marks.is_empty() {
+            return Ok(RefineOutcome {
+                tree,
+                passes,
+                capped_faces,
+                max_level_reached,
+            });
+        }
+        let level = marks.iter().map(|k| k.level + 1).max().unwrap_or(1);
+        let guard = |needed: u64| OctreeError::TooManyElements {
+            eps: config.eps,
+            max_level: config.max_level,
+            level,
+            needed,
+            max_elements: config.max_elements,
+        };
+        let lower_bound = tree.len() as u64 + 7 * marks.len() as u64;
+        if lower_bound > config.max_elements {
+            return Err(guard(lower_bound));
+        }
+        tree.refine(&marks);
+        if tree.len() as u64 > config.max_elements {
+            return Err(guard(tree.len() as u64));
+        }
+        errors.retain(|k, _| tree.is_leaf(k.0));
+    }
+}
