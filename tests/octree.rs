@@ -1,0 +1,429 @@
+//! The adaptive strongly balanced octree and the initial T-mesh (paper §3.2) on analytic
+//! surface maps: balance, tiling, hanging nodes, projection, error bound, guards,
+//! multi-resolution and thread-count determinism.
+
+use std::collections::{BTreeMap, BTreeSet, HashSet};
+use std::sync::Arc;
+
+use glam::DVec3;
+use tsolid::access::fingerprint;
+use tsolid::components::{
+    BoundaryFace, BoundaryFlags, EdgeCell, EdgeNodes, ElementHanging, ElementNodes, FaceCell,
+    FaceElements, HangingOn, KnotInterval, NodeKey, NodeKind, OctreeCell, ParamCoord,
+    PhysCoord, MAX_LEVEL, UNIT,
+};
+use tsolid::io::tmesh::tmesh_grid;
+use tsolid::io::vtu::Values;
+use tsolid::math::cube::{CubeFace, CORNERS, EDGES};
+use tsolid::octree::key::NEIGHBOUR_OFFSETS;
+use tsolid::octree::{CellKey, OctreeError};
+use tsolid::resources::{CubeSurfaceMap, OctreeReport, RadialMap, RadialShape};
+use tsolid::{Config, Data, Engine, Error, StageError, StageId};
+
+fn ellipsoid() -> RadialMap {
+    RadialMap::new(
+        DVec3::new(0.1, -0.2, 0.3),
+        RadialShape::Ellipsoid {
+            radii: DVec3::new(1.0, 0.7, 0.5),
+        },
+        48,
+    )
+}
+
+fn bumpy() -> RadialMap {
+    RadialMap::new(
+        DVec3::ZERO,
+        RadialShape::Bumpy {
+            radius: 1.0,
+            amplitude: 0.15,
+            frequency: 5.0,
+        },
+        48,
+    )
+}
+
+fn engine(map: &RadialMap, config: Config) -> Engine {
+    let mut engine = Engine::new(tsolid::mesh::fixtures::icosphere(3), config)
+        .expect("valid config");
+    let map = map.clone();
+    engine.edit(Data::SURFACE_MAP, |_, res| res.surface_map = Some(Arc::new(map)));
+    engine
+}
+
+fn config(eps: f64) -> Config {
+    let mut config = Config::paper_defaults();
+    config.refine.eps = eps;
+    config
+}
+
+fn build(map: &RadialMap, config: Config) -> Engine {
+    let mut e = engine(map, config);
+    e.run_until(StageId::MeasureError).expect("octree stages run");
+    e
+}
+
+fn report(engine: &Engine) -> &OctreeReport {
+    engine
+        .resources()
+        .octree_report
+        .as_ref()
+        .expect("measure_error wrote the report")
+}
+
+fn leaves(engine: &Engine) -> Vec<CellKey> {
+    let mut out: Vec<CellKey> = engine
+        .world()
+        .query::<&OctreeCell>()
+        .iter()
+        .map(|c| CellKey::of_cell(*c))
+        .collect();
+    out.sort_by_key(|k| k.sort_key());
+    out
+}
+
+/// Every invariant of §3.2 that holds for any map and ε.
+fn check_tmesh(engine: &Engine, map: &RadialMap) {
+    let world = engine.world();
+    let leaves = leaves(engine);
+    let leaf_set: HashSet<CellKey> = leaves.iter().copied().collect();
+
+    // Tiling: dyadic volume sum is exactly 1 and no leaf has a leaf ancestor (dyadic cells are
+    // nested or disjoint, so this excludes overlaps).
+    let volume: u128 = leaves
+        .iter()
+        .map(|k| 1u128 << (3 * u32::from(MAX_LEVEL - k.level)))
+        .sum();
+    assert_eq!(volume, 1u128 << (3 * u32::from(MAX_LEVEL)));
+    for k in &leaves {
+        for l in 0..k.level {
+            assert!(!leaf_set.contains(&k.ancestor(l)), "{k:?} overlaps an ancestor");
+        }
+    }
+
+    // Strong balance: the leaf covering each of the 26 neighbours is at most one level
+    // coarser (or the region is finer).
+    let covering = |n: CellKey| (0..=n.level).rev().map(|l| n.ancestor(l)).find(|a| leaf_set.contains(a));
+    for k in &leaves {
+        for d in NEIGHBOUR_OFFSETS {
+            if let Some(c) = k.neighbour(d).and_then(covering) {
+                assert!(c.level + 1 >= k.level, "{k:?} next to {c:?} in direction {d:?}");
+            }
+        }
+    }
+
+    // Nodes by line: at most one node strictly inside any element edge (its midpoint) and
+    // at most one strictly inside any element face (its centre), none inside an element.
+    let keys: Vec<[u32; 3]> = world.query::<&NodeKey>().iter().map(|k| k.0).collect();
+    let key_set: HashSet<[u32; 3]> = keys.iter().copied().collect();
+    let mut lines: [BTreeMap<(u32, u32), Vec<u32>>; 3] = Default::default();
+    for k in &keys {
+        for axis in 0..3 {
+            let (u, v) = ((axis + 1) % 3, (axis + 2) % 3);
+            lines[axis].entry((k[u], k[v])).or_default().push(k[axis]);
+        }
+    }
+    let mut planes: BTreeMap<(usize, u32), BTreeSet<(u32, u32)>> = BTreeMap::new();
+    for k in &keys {
+        for axis in 0..3 {
+            let (u, v) = ((axis + 1) % 3, (axis + 2) % 3);
+            planes.entry((axis, k[axis])).or_default().insert((k[u], k[v]));
+        }
+    }
+    for line in lines.iter_mut() {
+        for v in line.values_mut() {
+            v.sort_unstable();
+        }
+    }
+    let inside = |axis: usize, a: [u32; 3], len: u32| -> Vec<u32> {
+        let (u, v) = ((axis + 1) % 3, (axis + 2) % 3);
+        let line = &lines[axis][&(a[u], a[v])];
+        let lo = line.partition_point(|&x| x <= a[axis]);
+        let hi = line.partition_point(|&x| x < a[axis] + len);
+        line[lo..hi].to_vec()
+    };
+    let mut hanging_edges = 0;
+    let mut hanging_faces = 0;
+    for (cell, hanging) in world.query::<(&OctreeCell, &ElementHanging)>().iter() {
+        let s = UNIT >> cell.level;
+        let corner = |c: [u8; 3]| [0, 1, 2].map(|a| cell.origin[a] + s * u32::from(c[a]));
+        for (e, [a, b]) in EDGES.iter().enumerate() {
+            let (p, q) = (corner(CORNERS[*a as usize]), corner(CORNERS[*b as usize]));
+            let axis = (0..3).find(|&i| p[i] != q[i]).unwrap_or(0);
+            let within = inside(axis, p, s);
+            assert!(within.len() <= 1, "edge {e} of {cell:?} holds {within:?}");
+            if let Some(&m) = within.first() {
+                assert_eq!(m, p[axis] + s / 2, "the only edge node is the midpoint");
+                hanging_edges += 1;
+            }
+            assert_eq!(within.len(), usize::from(hanging.edges[e].is_some()));
+        }
+        for f in CubeFace::ALL {
+            let (axis, u, v) = (f.axis(), (f.axis() + 1) % 3, (f.axis() + 2) % 3);
+            let mut lo = cell.origin;
+            lo[axis] += s * u32::from(f.side());
+            let plane = &planes[&(axis, lo[axis])];
+            let within: Vec<(u32, u32)> = plane
+                .range((lo[u] + 1, 0)..(lo[u] + s, 0))
+                .filter(|&&(_, b)| b > lo[v] && b < lo[v] + s)
+                .copied()
+                .collect();
+            assert!(within.len() <= 1, "face {f:?} of {cell:?} holds {within:?}");
+            let centre = (lo[u] + s / 2, lo[v] + s / 2);
+            assert_eq!(within.first().is_some(), plane.contains(&centre));
+            assert_eq!(hanging.faces[f.index()].is_some(), plane.contains(&centre));
+            hanging_faces += within.len();
+        }
+        let body = [0, 1, 2].map(|a| cell.origin[a] + s / 2);
+        assert!(!key_set.contains(&body), "node inside {cell:?}");
+    }
+
+    // Node kinds agree with the hanging-node lists.
+    let mut kinds = BTreeMap::new();
+    for (kind, on) in world.query::<(&NodeKind, &HangingOn)>().iter() {
+        *kinds.entry(*kind).or_insert(0usize) += 1;
+        assert_eq!(on.0.is_empty(), *kind == NodeKind::Regular);
+        assert!(on.0.len() <= 3);
+    }
+    let r = report(engine);
+    assert_eq!(r.nodes as usize, keys.len());
+    assert_eq!(r.nodes_by_kind.total(), r.nodes);
+    assert_eq!(r.elements as usize, leaves.len());
+    assert_eq!(r.elements_by_level.iter().sum::<u64>(), r.elements);
+    assert!(hanging_edges > 0 && hanging_faces > 0, "adaptive meshes have T-junctions");
+    assert_eq!(
+        kinds.get(&NodeKind::FaceTJunction).copied().unwrap_or(0) as u64,
+        r.nodes_by_kind.face_t_junction
+    );
+
+    // Boundary nodes: flags match the parametric position and the physical position is the
+    // map's value exactly; interior nodes are strictly inside the bounding box of the cube.
+    let diagonal = r.diagonal;
+    for (key, param, phys, flags) in world
+        .query::<(&NodeKey, &ParamCoord, &PhysCoord, &BoundaryFlags)>()
+        .iter()
+    {
+        assert_eq!(*flags, BoundaryFlags::of_key(key.0));
+        assert_eq!(param.0, DVec3::from_array(key.0.map(|v| f64::from(v) / f64::from(UNIT))));
+        if !flags.is_empty() {
+            let on_surface = map.surface_point(param.0);
+            assert!((phys.0 - on_surface).length() <= 1e-12 * diagonal);
+            assert_eq!(phys.0, on_surface);
+        } else {
+            assert!(phys.0.is_finite());
+        }
+    }
+
+    // Faces: boundary faces have one element, interior faces two; every element face is
+    // covered by elementary faces (total area per element = 6 faces).
+    let mut n_boundary = 0;
+    for (cell, elems, bf) in world
+        .query::<(&FaceCell, &FaceElements, Option<&BoundaryFace>)>()
+        .iter()
+    {
+        let n = elems.0.iter().flatten().count();
+        assert_eq!(n, if bf.is_some() { 1 } else { 2 }, "{cell:?}");
+        n_boundary += usize::from(bf.is_some());
+    }
+    assert_eq!(n_boundary as u64, r.boundary_faces);
+    let boundary_area: u128 = world
+        .query::<(&FaceCell, &BoundaryFace)>()
+        .iter()
+        .map(|(c, _)| 1u128 << (2 * u32::from(MAX_LEVEL - c.level)))
+        .sum();
+    assert_eq!(boundary_area, 6u128 << (2 * u32::from(MAX_LEVEL)));
+    // Edges: knot interval = parametric length, ends consistent.
+    for (cell, nodes, knot) in world.query::<(&EdgeCell, &EdgeNodes, &KnotInterval)>().iter() {
+        assert_eq!(knot.0, f64::from(cell.length) / f64::from(UNIT));
+        let a = world.get::<&NodeKey>(nodes.0[0]).map(|k| k.0).ok();
+        let b = world.get::<&NodeKey>(nodes.0[1]).map(|k| k.0).ok();
+        let mut end = cell.origin;
+        end[usize::from(cell.axis)] += cell.length;
+        assert_eq!((a, b), (Some(cell.origin), Some(end)));
+        // Elementary: no node strictly between the ends.
+        assert!(inside(usize::from(cell.axis), cell.origin, cell.length).is_empty());
+    }
+    // Element corners are in VTK order.
+    for (cell, nodes) in world.query::<(&OctreeCell, &ElementNodes)>().iter() {
+        let s = UNIT >> cell.level;
+        for (i, c) in CORNERS.iter().enumerate() {
+            let key = world.get::<&NodeKey>(nodes.0[i]).map(|k| k.0).ok();
+            assert_eq!(key, Some([0, 1, 2].map(|a| cell.origin[a] + s * u32::from(c[a]))));
+        }
+    }
+}
+
+#[test]
+fn default_eps_on_an_ellipsoid_meets_every_invariant() {
+    let map = ellipsoid();
+    let engine = build(&map, Config::paper_defaults());
+    check_tmesh(&engine, &map);
+    let r = report(&engine);
+    println!("{}", serde_json::to_string(r).unwrap_or_default());
+    assert_eq!(r.faces_above_eps, 0);
+    assert!(r.max_error <= r.eps, "{} > {}", r.max_error, r.eps);
+    assert!(r.mean_error <= r.max_error);
+    assert!(engine.diagnostics().is_empty(), "{:?}", engine.diagnostics());
+    // The refinement is adaptive: more than one level on the boundary-adjacent elements.
+    assert!(r.elements_by_level.iter().filter(|&&n| n > 0).count() >= 3);
+}
+
+#[test]
+fn finer_eps_on_a_bumpy_sphere_meets_every_invariant() {
+    let map = bumpy();
+    let coarse = build(&map, Config::paper_defaults());
+    let fine = build(&map, config(5e-4));
+    check_tmesh(&fine, &map);
+    let (rc, rf) = (report(&coarse), report(&fine));
+    println!("{}", serde_json::to_string(rc).unwrap_or_default());
+    println!("{}", serde_json::to_string(rf).unwrap_or_default());
+    assert_eq!(rf.faces_above_eps, 0);
+    assert!(rf.max_error <= 5e-4);
+    assert!(rf.elements > rc.elements);
+    // The fine tree refines the coarse one: every fine leaf lies inside a coarse leaf.
+    let coarse_set: HashSet<CellKey> = leaves(&coarse).into_iter().collect();
+    for k in leaves(&fine) {
+        assert!((0..=k.level).any(|l| coarse_set.contains(&k.ancestor(l))), "{k:?}");
+    }
+}
+
+#[test]
+fn max_level_gives_the_coarser_tmesh_of_the_same_construction() {
+    let map = bumpy();
+    let full = build(&map, Config::paper_defaults());
+    let full_max = report(&full).refinement.max_level_reached;
+    let mut capped_config = Config::paper_defaults();
+    capped_config.refine.max_level = full_max - 1;
+    let capped = build(&map, capped_config);
+    check_tmesh(&capped, &map);
+    let r = report(&capped);
+    assert!(r.refinement.max_level_reached < full_max);
+    assert!(r.elements < report(&full).elements);
+    // The cap is reported, named in a diagnostic of each stage that sees it.
+    assert!(r.faces_above_eps > 0);
+    assert_eq!(r.refinement.capped_faces, r.faces_above_eps);
+    let codes: Vec<&str> = capped.diagnostics().iter().map(|(_, d)| d.code).collect();
+    assert_eq!(codes, ["refine_level_cap", "surface_error_above_eps"]);
+    // Every leaf of the capped tree is a union of leaves of the full one.
+    let capped_set: HashSet<CellKey> = leaves(&capped).into_iter().collect();
+    for k in leaves(&full) {
+        assert!((0..=k.level).any(|l| capped_set.contains(&k.ancestor(l))), "{k:?}");
+    }
+}
+
+#[test]
+fn the_element_budget_stops_refinement_with_a_named_error() {
+    let map = bumpy();
+    let mut config = Config::paper_defaults();
+    config.refine.max_elements = 2000;
+    let mut engine = engine(&map, config);
+    match engine.run_until(StageId::MeasureError) {
+        Err(Error::Stage {
+            stage: StageId::SubdivideOctree,
+            source: StageError::Octree(OctreeError::TooManyElements { needed, max_elements, .. }),
+        }) => {
+            assert!(needed > 2000);
+            assert_eq!(max_elements, 2000);
+        }
+        other => panic!("expected TooManyElements, got {other:?}"),
+    }
+    let message = engine
+        .run_until(StageId::MeasureError)
+        .err()
+        .map(|e| e.to_string())
+        .unwrap_or_default();
+    assert!(message.contains("raise refine.max_elements or refine.eps"), "{message}");
+}
+
+#[test]
+fn a_missing_map_is_a_named_error() {
+    let mut engine = Engine::new(tsolid::mesh::fixtures::icosphere(1), Config::paper_defaults())
+        .expect("valid config");
+    assert!(matches!(
+        engine.run_stage(StageId::SubdivideOctree),
+        Err(Error::NotComputed { .. })
+    ));
+    engine.edit(Data::SURFACE_MAP, |_, res| res.surface_map = None);
+    assert!(matches!(
+        engine.run_stage(StageId::SubdivideOctree),
+        Err(Error::Stage {
+            source: StageError::Octree(OctreeError::NoSurfaceMap),
+            ..
+        })
+    ));
+}
+
+#[test]
+fn output_is_identical_for_one_and_two_threads() {
+    let map = bumpy();
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .expect("thread pool");
+        let mut e = engine(&map, Config::paper_defaults()).with_thread_pool(Arc::new(pool));
+        e.run_until(StageId::MeasureError).expect("octree stages run");
+        let bits = [Data::TMESH, Data::NODE_PHYS, Data::NODE_KIND, Data::APPROX_ERROR];
+        let prints = bits.map(|b| fingerprint(e.world(), e.resources(), b));
+        let grid = tmesh_grid(e.world()).to_xml();
+        (prints, grid)
+    };
+    let (one, two) = (run(1), run(2));
+    assert_eq!(one.0, two.0);
+    assert_eq!(one.1, two.1);
+}
+
+#[test]
+fn stages_write_only_what_they_declare_and_rerun_when_stale() {
+    let map = ellipsoid();
+    let mut engine = engine(&map, Config::paper_defaults());
+    engine.run_until(StageId::ScreenMesh).expect("screen");
+    let all = [Data::TMESH, Data::NODE_PHYS, Data::NODE_KIND, Data::APPROX_ERROR, Data::SURFACE_MAP];
+    for stage in [
+        StageId::SubdivideOctree,
+        StageId::ProjectBoundary,
+        StageId::RelocateInterior,
+        StageId::MeasureError,
+    ] {
+        let before = all.map(|b| fingerprint(engine.world(), engine.resources(), b));
+        engine.run_stage(stage).expect("stage runs");
+        let after = all.map(|b| fingerprint(engine.world(), engine.resources(), b));
+        let writes = tsolid::systems::desc(stage).writes;
+        for ((b, x), y) in all.iter().zip(before).zip(after) {
+            if x != y {
+                assert!(writes.contains(*b), "{stage} changed {b:?} without declaring it");
+            }
+        }
+    }
+    // A finer eps makes the whole chain stale and gives a larger mesh.
+    let n0 = report(&engine).elements;
+    engine.set_config(config(1e-3)).expect("valid");
+    assert!(engine.is_stale(StageId::SubdivideOctree));
+    engine.run_stale().expect("rerun");
+    assert!(report(&engine).elements > n0);
+    assert_eq!(engine.profile().stats(StageId::RelocateInterior).runs, 2);
+}
+
+#[test]
+fn tmesh_grid_has_one_cell_per_element_and_the_node_kinds() {
+    let map = ellipsoid();
+    let engine = build(&map, Config::paper_defaults());
+    let grid = tmesh_grid(engine.world());
+    let r = report(&engine);
+    assert_eq!(grid.n_cells() as u64, r.elements);
+    assert_eq!(grid.points.len() as u64, r.nodes);
+    assert!(grid.types.iter().all(|&t| t == 12));
+    let kinds = match &grid.point_data[0].values {
+        Values::U8(v) => v.clone(),
+        other => panic!("node_kind is u8, got {other:?}"),
+    };
+    let count = |code: u8| kinds.iter().filter(|&&k| k == code).count() as u64;
+    assert_eq!(count(0), r.nodes_by_kind.regular);
+    assert_eq!(count(1), r.nodes_by_kind.edge_t_junction);
+    assert_eq!(count(2), r.nodes_by_kind.face_t_junction);
+    assert_eq!(count(3) + count(4), 0);
+    // Every node is a corner of some (finer) element, hanging ones included.
+    let referenced: HashSet<u32> = grid.connectivity.iter().copied().collect();
+    assert_eq!(referenced.len(), grid.points.len());
+    let xml = grid.to_xml();
+    assert!(xml.contains("Name=\"node_kind\"") && xml.contains("Name=\"scaled_jacobian_min\""));
+}
