@@ -9,14 +9,14 @@ use glam::DVec3;
 use tsolid::access::fingerprint;
 use tsolid::components::{
     BoundaryFace, BoundaryFlags, EdgeCell, EdgeNodes, ElementHanging, ElementNodes, FaceCell,
-    FaceElements, HangingOn, KnotInterval, NodeKey, NodeKind, OctreeCell, ParamCoord,
-    PhysCoord, MAX_LEVEL, UNIT,
+    FaceElements, HangingOn, KnotInterval, NodeKey, NodeKind, OctreeCell, ParamCoord, PhysCoord,
+    MAX_LEVEL, UNIT,
 };
 use tsolid::io::tmesh::tmesh_grid;
 use tsolid::io::vtu::Values;
 use tsolid::math::cube::{CubeFace, CORNERS, EDGES};
 use tsolid::octree::key::NEIGHBOUR_OFFSETS;
-use tsolid::octree::{CellKey, OctreeError};
+use tsolid::octree::{CellKey, Octree, OctreeError};
 use tsolid::resources::{CubeSurfaceMap, OctreeReport, RadialMap, RadialShape};
 use tsolid::{Config, Data, Engine, Error, StageError, StageId};
 
@@ -43,10 +43,12 @@ fn bumpy() -> RadialMap {
 }
 
 fn engine(map: &RadialMap, config: Config) -> Engine {
-    let mut engine = Engine::new(tsolid::mesh::fixtures::icosphere(3), config)
-        .expect("valid config");
+    let mut engine =
+        Engine::new(tsolid::mesh::fixtures::icosphere(3), config).expect("valid config");
     let map = map.clone();
-    engine.edit(Data::SURFACE_MAP, |_, res| res.surface_map = Some(Arc::new(map)));
+    engine.edit(Data::SURFACE_MAP, |_, res| {
+        res.surface_map = Some(Arc::new(map))
+    });
     engine
 }
 
@@ -58,7 +60,8 @@ fn config(eps: f64) -> Config {
 
 fn build(map: &RadialMap, config: Config) -> Engine {
     let mut e = engine(map, config);
-    e.run_until(StageId::MeasureError).expect("octree stages run");
+    e.run_until(StageId::MeasureError)
+        .expect("octree stages run");
     e
 }
 
@@ -81,12 +84,11 @@ fn leaves(engine: &Engine) -> Vec<CellKey> {
     out
 }
 
-/// Every invariant of §3.2 that holds for any map and ε.
-fn check_tmesh(engine: &Engine, map: &RadialMap) {
-    let world = engine.world();
-    let leaves = leaves(engine);
+/// The leaves tile [0,1]³ exactly and are strongly balanced (checked independently of the
+/// library's own balance code).
+fn check_balanced_tiling(leaves: &[CellKey]) {
     let leaf_set: HashSet<CellKey> = leaves.iter().copied().collect();
-
+    assert_eq!(leaf_set.len(), leaves.len(), "duplicate leaves");
     // Tiling: dyadic volume sum is exactly 1 and no leaf has a leaf ancestor (dyadic cells are
     // nested or disjoint, so this excludes overlaps).
     let volume: u128 = leaves
@@ -94,22 +96,39 @@ fn check_tmesh(engine: &Engine, map: &RadialMap) {
         .map(|k| 1u128 << (3 * u32::from(MAX_LEVEL - k.level)))
         .sum();
     assert_eq!(volume, 1u128 << (3 * u32::from(MAX_LEVEL)));
-    for k in &leaves {
+    for k in leaves {
         for l in 0..k.level {
-            assert!(!leaf_set.contains(&k.ancestor(l)), "{k:?} overlaps an ancestor");
+            assert!(
+                !leaf_set.contains(&k.ancestor(l)),
+                "{k:?} overlaps an ancestor"
+            );
         }
     }
-
     // Strong balance: the leaf covering each of the 26 neighbours is at most one level
     // coarser (or the region is finer).
-    let covering = |n: CellKey| (0..=n.level).rev().map(|l| n.ancestor(l)).find(|a| leaf_set.contains(a));
-    for k in &leaves {
+    let covering = |n: CellKey| {
+        (0..=n.level)
+            .rev()
+            .map(|l| n.ancestor(l))
+            .find(|a| leaf_set.contains(a))
+    };
+    for k in leaves {
         for d in NEIGHBOUR_OFFSETS {
             if let Some(c) = k.neighbour(d).and_then(covering) {
-                assert!(c.level + 1 >= k.level, "{k:?} next to {c:?} in direction {d:?}");
+                assert!(
+                    c.level + 1 >= k.level,
+                    "{k:?} next to {c:?} in direction {d:?}"
+                );
             }
         }
     }
+}
+
+/// Every invariant of §3.2 that holds for any map and ε.
+fn check_tmesh(engine: &Engine, map: &RadialMap) {
+    let world = engine.world();
+    let leaves = leaves(engine);
+    check_balanced_tiling(&leaves);
 
     // Nodes by line: at most one node strictly inside any element edge (its midpoint) and
     // at most one strictly inside any element face (its centre), none inside an element.
@@ -126,7 +145,10 @@ fn check_tmesh(engine: &Engine, map: &RadialMap) {
     for k in &keys {
         for axis in 0..3 {
             let (u, v) = ((axis + 1) % 3, (axis + 2) % 3);
-            planes.entry((axis, k[axis])).or_default().insert((k[u], k[v]));
+            planes
+                .entry((axis, k[axis]))
+                .or_default()
+                .insert((k[u], k[v]));
         }
     }
     for line in lines.iter_mut() {
@@ -189,7 +211,10 @@ fn check_tmesh(engine: &Engine, map: &RadialMap) {
     assert_eq!(r.nodes_by_kind.total(), r.nodes);
     assert_eq!(r.elements as usize, leaves.len());
     assert_eq!(r.elements_by_level.iter().sum::<u64>(), r.elements);
-    assert!(hanging_edges > 0 && hanging_faces > 0, "adaptive meshes have T-junctions");
+    assert!(
+        hanging_edges > 0 && hanging_faces > 0,
+        "adaptive meshes have T-junctions"
+    );
     assert_eq!(
         kinds.get(&NodeKind::FaceTJunction).copied().unwrap_or(0) as u64,
         r.nodes_by_kind.face_t_junction
@@ -203,7 +228,10 @@ fn check_tmesh(engine: &Engine, map: &RadialMap) {
         .iter()
     {
         assert_eq!(*flags, BoundaryFlags::of_key(key.0));
-        assert_eq!(param.0, DVec3::from_array(key.0.map(|v| f64::from(v) / f64::from(UNIT))));
+        assert_eq!(
+            param.0,
+            DVec3::from_array(key.0.map(|v| f64::from(v) / f64::from(UNIT)))
+        );
         if !flags.is_empty() {
             let on_surface = map.surface_point(param.0);
             assert!((phys.0 - on_surface).length() <= 1e-12 * diagonal);
@@ -232,7 +260,10 @@ fn check_tmesh(engine: &Engine, map: &RadialMap) {
         .sum();
     assert_eq!(boundary_area, 6u128 << (2 * u32::from(MAX_LEVEL)));
     // Edges: knot interval = parametric length, ends consistent.
-    for (cell, nodes, knot) in world.query::<(&EdgeCell, &EdgeNodes, &KnotInterval)>().iter() {
+    for (cell, nodes, knot) in world
+        .query::<(&EdgeCell, &EdgeNodes, &KnotInterval)>()
+        .iter()
+    {
         assert_eq!(knot.0, f64::from(cell.length) / f64::from(UNIT));
         let a = world.get::<&NodeKey>(nodes.0[0]).map(|k| k.0).ok();
         let b = world.get::<&NodeKey>(nodes.0[1]).map(|k| k.0).ok();
@@ -247,7 +278,10 @@ fn check_tmesh(engine: &Engine, map: &RadialMap) {
         let s = UNIT >> cell.level;
         for (i, c) in CORNERS.iter().enumerate() {
             let key = world.get::<&NodeKey>(nodes.0[i]).map(|k| k.0).ok();
-            assert_eq!(key, Some([0, 1, 2].map(|a| cell.origin[a] + s * u32::from(c[a]))));
+            assert_eq!(
+                key,
+                Some([0, 1, 2].map(|a| cell.origin[a] + s * u32::from(c[a])))
+            );
         }
     }
 }
@@ -262,7 +296,11 @@ fn default_eps_on_an_ellipsoid_meets_every_invariant() {
     assert_eq!(r.faces_above_eps, 0);
     assert!(r.max_error <= r.eps, "{} > {}", r.max_error, r.eps);
     assert!(r.mean_error <= r.max_error);
-    assert!(engine.diagnostics().is_empty(), "{:?}", engine.diagnostics());
+    assert!(
+        engine.diagnostics().is_empty(),
+        "{:?}",
+        engine.diagnostics()
+    );
     // The refinement is adaptive: more than one level on the boundary-adjacent elements.
     assert!(r.elements_by_level.iter().filter(|&&n| n > 0).count() >= 3);
 }
@@ -282,7 +320,10 @@ fn finer_eps_on_a_bumpy_sphere_meets_every_invariant() {
     // The fine tree refines the coarse one: every fine leaf lies inside a coarse leaf.
     let coarse_set: HashSet<CellKey> = leaves(&coarse).into_iter().collect();
     for k in leaves(&fine) {
-        assert!((0..=k.level).any(|l| coarse_set.contains(&k.ancestor(l))), "{k:?}");
+        assert!(
+            (0..=k.level).any(|l| coarse_set.contains(&k.ancestor(l))),
+            "{k:?}"
+        );
     }
 }
 
@@ -306,7 +347,10 @@ fn max_level_gives_the_coarser_tmesh_of_the_same_construction() {
     // Every leaf of the capped tree is a union of leaves of the full one.
     let capped_set: HashSet<CellKey> = leaves(&capped).into_iter().collect();
     for k in leaves(&full) {
-        assert!((0..=k.level).any(|l| capped_set.contains(&k.ancestor(l))), "{k:?}");
+        assert!(
+            (0..=k.level).any(|l| capped_set.contains(&k.ancestor(l))),
+            "{k:?}"
+        );
     }
 }
 
@@ -319,7 +363,12 @@ fn the_element_budget_stops_refinement_with_a_named_error() {
     match engine.run_until(StageId::MeasureError) {
         Err(Error::Stage {
             stage: StageId::SubdivideOctree,
-            source: StageError::Octree(OctreeError::TooManyElements { needed, max_elements, .. }),
+            source:
+                StageError::Octree(OctreeError::TooManyElements {
+                    needed,
+                    max_elements,
+                    ..
+                }),
         }) => {
             assert!(needed > 2000);
             assert_eq!(max_elements, 2000);
@@ -331,13 +380,19 @@ fn the_element_budget_stops_refinement_with_a_named_error() {
         .err()
         .map(|e| e.to_string())
         .unwrap_or_default();
-    assert!(message.contains("raise refine.max_elements or refine.eps"), "{message}");
+    assert!(
+        message.contains("raise refine.max_elements or refine.eps"),
+        "{message}"
+    );
 }
 
 #[test]
 fn a_missing_map_is_a_named_error() {
-    let mut engine = Engine::new(tsolid::mesh::fixtures::icosphere(1), Config::paper_defaults())
-        .expect("valid config");
+    let mut engine = Engine::new(
+        tsolid::mesh::fixtures::icosphere(1),
+        Config::paper_defaults(),
+    )
+    .expect("valid config");
     assert!(matches!(
         engine.run_stage(StageId::SubdivideOctree),
         Err(Error::NotComputed { .. })
@@ -361,8 +416,14 @@ fn output_is_identical_for_one_and_two_threads() {
             .build()
             .expect("thread pool");
         let mut e = engine(&map, Config::paper_defaults()).with_thread_pool(Arc::new(pool));
-        e.run_until(StageId::MeasureError).expect("octree stages run");
-        let bits = [Data::TMESH, Data::NODE_PHYS, Data::NODE_KIND, Data::APPROX_ERROR];
+        e.run_until(StageId::MeasureError)
+            .expect("octree stages run");
+        let bits = [
+            Data::TMESH,
+            Data::NODE_PHYS,
+            Data::NODE_KIND,
+            Data::APPROX_ERROR,
+        ];
         let prints = bits.map(|b| fingerprint(e.world(), e.resources(), b));
         let grid = tmesh_grid(e.world()).to_xml();
         (prints, grid)
@@ -377,7 +438,13 @@ fn stages_write_only_what_they_declare_and_rerun_when_stale() {
     let map = ellipsoid();
     let mut engine = engine(&map, Config::paper_defaults());
     engine.run_until(StageId::ScreenMesh).expect("screen");
-    let all = [Data::TMESH, Data::NODE_PHYS, Data::NODE_KIND, Data::APPROX_ERROR, Data::SURFACE_MAP];
+    let all = [
+        Data::TMESH,
+        Data::NODE_PHYS,
+        Data::NODE_KIND,
+        Data::APPROX_ERROR,
+        Data::SURFACE_MAP,
+    ];
     for stage in [
         StageId::SubdivideOctree,
         StageId::ProjectBoundary,
@@ -390,7 +457,10 @@ fn stages_write_only_what_they_declare_and_rerun_when_stale() {
         let writes = tsolid::systems::desc(stage).writes;
         for ((b, x), y) in all.iter().zip(before).zip(after) {
             if x != y {
-                assert!(writes.contains(*b), "{stage} changed {b:?} without declaring it");
+                assert!(
+                    writes.contains(*b),
+                    "{stage} changed {b:?} without declaring it"
+                );
             }
         }
     }
@@ -426,4 +496,32 @@ fn tmesh_grid_has_one_cell_per_element_and_the_node_kinds() {
     assert_eq!(referenced.len(), grid.points.len());
     let xml = grid.to_xml();
     assert!(xml.contains("Name=\"node_kind\"") && xml.contains("Name=\"scaled_jacobian_min\""));
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(48))]
+
+    /// Random refinement marks, each pass followed by balancing, always give a strongly
+    /// balanced exact tiling; balancing never splits a marked leaf's finer neighbours.
+    #[test]
+    fn random_marks_give_a_strongly_balanced_tiling(
+        passes in proptest::collection::vec(proptest::collection::vec(0usize..10_000, 1..6), 1..6),
+        min_level in 0u8..2,
+    ) {
+        let mut tree = Octree::uniform(min_level);
+        for marks in passes {
+            let leaves = tree.sorted_leaves();
+            let picked: Vec<CellKey> = marks
+                .iter()
+                .map(|&i| leaves[i % leaves.len()])
+                .filter(|k| k.level < 6)
+                .collect();
+            tree.refine(&picked);
+            for k in &picked {
+                proptest::prop_assert!(!tree.is_leaf(*k));
+            }
+            proptest::prop_assert!(tree.is_strongly_balanced());
+            check_balanced_tiling(&tree.sorted_leaves());
+        }
+    }
 }
