@@ -1,7 +1,7 @@
 //! Boundary nodes onto the input surface through the inverse map (paper §3.2).
 //!
 //! Reads: `TMESH`, `SURFACE_MAP`. Writes: `NODE_PHYS` (boundary nodes only).
-//! Every node on ∂[0,1]³ gets `PhysCoord = surface_point(ParamCoord)`, so it lies exactly on
+//! Every node on ∂\[0,1\]³ gets `PhysCoord = surface_point(ParamCoord)`, so it lies exactly on
 //! the surface (for the patch map: inside the input triangle that contains its parameters,
 //! by barycentric coordinates). Interior nodes are left to `relocate_interior`.
 //! Cost: O(boundary nodes) map evaluations, parallel.

@@ -17,7 +17,7 @@
 //! The stage is the first structural one and owns the whole world: it clears it, then spawns
 //! nodes, elements, faces and edges in batches, each in Morton order of its integer key.
 //! Node kinds: regular, edge or face T-junction (with `HangingOn` naming the coarse elements).
-//! Invariants: leaves tile [0,1]³; strong balance; ≤ 1 hanging node per element edge and
+//! Invariants: leaves tile \[0,1\]³; strong balance; ≤ 1 hanging node per element edge and
 //! face; every boundary face within ε unless capped. Cost: O(passes · boundary faces · (samples
 //! per face + 81 map evaluations)), parallel per face; O(n log n) topology.
 

@@ -191,7 +191,7 @@ fn check_tmesh(engine: &Engine, map: &RadialMap) {
                 .collect();
             assert!(within.len() <= 1, "face {f:?} of {cell:?} holds {within:?}");
             let centre = (lo[u] + s / 2, lo[v] + s / 2);
-            assert_eq!(within.first().is_some(), plane.contains(&centre));
+            assert_eq!(!within.is_empty(), plane.contains(&centre));
             assert_eq!(hanging.faces[f.index()].is_some(), plane.contains(&centre));
             hanging_faces += within.len();
         }

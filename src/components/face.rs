@@ -1,7 +1,7 @@
 //! Face components: an elementary quadrilateral of the T-mesh.
 //!
 //! A face is the common square of two face-adjacent elements (the smaller of their two faces)
-//! or a leaf face on ∂[0,1]³; a coarse element face next to four finer elements is therefore
+//! or a leaf face on ∂\[0,1\]³; a coarse element face next to four finer elements is therefore
 //! four faces. Faces never overlap.
 
 use hecs::Entity;

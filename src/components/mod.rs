@@ -7,7 +7,7 @@
 //!   [`BoundaryFlags`], [`HangingOn`];
 //! * **element** ([`element`]): [`OctreeCell`], [`ElementNodes`], [`ElementHanging`];
 //! * **face** ([`face`]): [`FaceCell`], [`FaceNodes`], [`FaceElements`], [`FaceHanging`],
-//!   [`KnotInterval`], plus [`BoundaryFace`] on faces that lie on ∂[0,1]³;
+//!   [`KnotInterval`], plus [`BoundaryFace`] on faces that lie on ∂\[0,1\]³;
 //! * **edge** ([`edge`]): [`EdgeCell`], [`EdgeNodes`], [`KnotInterval`].
 //!
 //! Integer parametric coordinates are in units of 2^-[`MAX_LEVEL`] of the unit cube, so they

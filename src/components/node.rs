@@ -12,7 +12,7 @@ use crate::math::cube::CubeFace;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct NodeKey(pub [u32; 3]);
 
-/// Parametric coordinates in the unit cube C = [0,1]³ (the global parameterisation of
+/// Parametric coordinates in the unit cube C = \[0,1\]³ (the global parameterisation of
 /// §3.2); always equal to [`NodeKey`] · 2^-MAX_LEVEL for octree nodes.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ParamCoord(pub DVec3);

@@ -64,7 +64,7 @@ pub fn tmesh_grid(world: &World) -> UnstructuredGrid {
     grid
 }
 
-/// Minimum over the 8 corners of det[e1,e2,e3] / (|e1||e2||e3|) with e_i the edges leaving
+/// Minimum over the 8 corners of det\[e1,e2,e3\] / (|e1||e2||e3|) with e_i the edges leaving
 /// the corner along +x, +y, +z of the element frame (right-handed): 1 for a unit cube,
 /// negative for an inverted corner, 0 for a degenerate one.
 pub fn min_scaled_jacobian(p: &[DVec3; 8]) -> f64 {

@@ -121,13 +121,9 @@ impl CellKey {
 pub const NEIGHBOUR_OFFSETS: [[i32; 3]; 26] = {
     let mut out = [[0i32; 3]; 26];
     let mut n = 0;
-    let mut i = 0;
+    let mut i: i32 = 0;
     while i < 27 {
-        let d = [
-            (i % 3) as i32 - 1,
-            ((i / 3) % 3) as i32 - 1,
-            (i / 9) as i32 - 1,
-        ];
+        let d = [i % 3 - 1, (i / 3) % 3 - 1, i / 9 - 1];
         if !(d[0] == 0 && d[1] == 0 && d[2] == 0) {
             out[n] = d;
             n += 1;

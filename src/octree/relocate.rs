@@ -15,7 +15,7 @@
 //!   8 corners, 12 edge nodes and 6 face nodes (each child holds 7 nodes besides M: 1 corner,
 //!   3 edge nodes, 3 face nodes).
 //!
-//! Boundary nodes (on ∂[0,1]³) keep their projected positions and enter the averages. The
+//! Boundary nodes (on ∂\[0,1\]³) keep their projected positions and enter the averages. The
 //! hanging nodes of the final T-mesh are edge and face nodes too, so an edge T-junction lies
 //! on the straight line of its coarse edge and a face T-junction at its face's mass centre.
 

@@ -88,7 +88,7 @@ pub struct BoundarySquare {
 }
 
 impl BoundarySquare {
-    /// The cube point at in-plane parameters (s,t) ∈ [0,1]² of the square.
+    /// The cube point at in-plane parameters (s,t) ∈ \[0,1\]² of the square.
     pub fn cube_point(&self, s: f64, t: f64) -> DVec3 {
         let axis = self.face.axis();
         let [u, v] = plane_axes(axis);

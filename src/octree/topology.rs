@@ -64,7 +64,7 @@ pub struct FaceTopo {
     pub elements: [Option<u32>; 2],
     /// Midpoint node per side.
     pub hanging: [Option<u32>; 4],
-    /// The cube face, for faces on ∂[0,1]³.
+    /// The cube face, for faces on ∂\[0,1\]³.
     pub boundary: Option<CubeFace>,
 }
 

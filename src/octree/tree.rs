@@ -4,7 +4,7 @@ use std::collections::HashSet;
 
 use super::key::{CellKey, NEIGHBOUR_OFFSETS};
 
-/// The leaves of an octree of [0,1]³ (a dyadic tiling). Lookup only; [`Octree::sorted_leaves`]
+/// The leaves of an octree of \[0,1\]³ (a dyadic tiling). Lookup only; [`Octree::sorted_leaves`]
 /// gives the stable order.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Octree {

@@ -210,7 +210,7 @@ pub struct OctreeReport {
     pub nodes: u64,
     /// Nodes per kind.
     pub nodes_by_kind: NodesByKind,
-    /// Nodes on ∂[0,1]³.
+    /// Nodes on ∂\[0,1\]³.
     pub boundary_nodes: u64,
     /// Elements.
     pub elements: u64,
@@ -218,7 +218,7 @@ pub struct OctreeReport {
     pub elements_by_level: Vec<u64>,
     /// Faces.
     pub faces: u64,
-    /// Faces on ∂[0,1]³.
+    /// Faces on ∂\[0,1\]³.
     pub boundary_faces: u64,
     /// Edges.
     pub edges: u64,

@@ -40,7 +40,7 @@ impl RadialShape {
     }
 }
 
-/// The bijection ∂[0,1]³ → surface, p ↦ centre + r(d)·d with d = normalize(p − ½): central
+/// The bijection ∂\[0,1\]³ → surface, p ↦ centre + r(d)·d with d = normalize(p − ½): central
 /// projection of the cube boundary onto a star-shaped surface.
 ///
 /// `samples()` are the map's values on a uniform grid of `n × n` cells on each cube face (the
