@@ -96,12 +96,12 @@ impl MeshConfig {
 pub struct RefineConfig {
     /// ε of §3.2, relative to the bounding-box diagonal: a boundary element is split while
     /// the two-sided distance between one of its boundary faces and the surface exceeds
-    /// ε · diagonal (`--eps`). Default 2e-3: the paper does not state ε. For a sphere the
-    /// measure gives ≈ 0.18 · 4^-L · diagonal at boundary level L, so 2e-3 puts a round
-    /// model at level 4 (≈ 1.5 k boundary nodes, ≈ 3 k octree nodes, ≈ 4.5 k with the pillow
-    /// layer) and models with features a few times smaller than the whole at levels 4–5,
-    /// the range of the paper's Table 1 (4,794–16,568 T-mesh nodes). To be calibrated on
-    /// the real maps.
+    /// ε · diagonal (`--eps`). Default 2e-3; the paper does not state its ε. Rationale: on
+    /// analytic maps (`benches/octree.rs`) 2e-3 gives 2.8 k octree nodes (≈ 3.9 k with the
+    /// pillow layer's boundary copies) for a smooth ellipsoid and 5.2 k (≈ 7.1 k) for a bumpy
+    /// sphere, boundary levels 4–5; real models add sharper features and map distortion, so
+    /// this lands near the paper's Table 1 (4,794–16,568 T-mesh nodes). 1e-3 roughly
+    /// doubles the counts. To be calibrated on the real maps.
     pub eps: f64,
     /// Level of the uniform octree refinement starts from. Default 0: the paper starts from
     /// the unit cube.

@@ -20,6 +20,15 @@ use crate::systems;
 /// # use tsolid::{Config, Engine, InputMesh, StageId};
 /// # let mesh = tsolid::mesh::fixtures::octahedron();
 /// let mut engine = Engine::new(mesh, Config::paper_defaults())?;
+/// // An analytic surface map in place of the §3.1 mapping (embedders may do the same).
+/// let map = tsolid::resources::RadialMap::new(
+///     glam::DVec3::ZERO,
+///     tsolid::resources::RadialShape::Ellipsoid { radii: glam::DVec3::ONE },
+///     16,
+/// );
+/// engine.edit(tsolid::Data::SURFACE_MAP, |_, res| {
+///     res.surface_map = Some(std::sync::Arc::new(map))
+/// });
 /// engine.run()?;
 /// // Nothing changed: a stale run does nothing.
 /// engine.run_stale()?;

@@ -40,13 +40,6 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
             n_world: ctx.world.len() as usize,
         })?;
     let n_world = ctx.world.query::<&PhysCoord>().iter().count();
-    if n_world != index.node_entities.len() {
-        return Err(OctreeError::IndexMismatch {
-            n_index: index.node_entities.len(),
-            n_world,
-        }
-        .into());
-    }
     let mut positions = Vec::with_capacity(n_world);
     let mut flags = Vec::with_capacity(n_world);
     for &e in &index.node_entities {

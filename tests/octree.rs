@@ -287,6 +287,22 @@ fn check_tmesh(engine: &Engine, map: &RadialMap) {
 }
 
 #[test]
+fn boundary_flags_name_faces_edges_and_corners() {
+    let face = BoundaryFlags::of_key([0, 5, 7]);
+    assert_eq!(face, BoundaryFlags::X_MIN);
+    assert!(!face.is_on_cube_edge());
+    let edge = BoundaryFlags::of_key([0, UNIT, 7]);
+    assert_eq!(edge, BoundaryFlags::X_MIN | BoundaryFlags::Y_MAX);
+    assert!(edge.is_on_cube_edge());
+    let corner = BoundaryFlags::of_key([UNIT, 0, UNIT]);
+    assert_eq!(
+        corner.faces().collect::<Vec<_>>(),
+        [CubeFace::XMax, CubeFace::YMin, CubeFace::ZMax]
+    );
+    assert!(BoundaryFlags::of_key([1, 2, 3]).is_empty());
+}
+
+#[test]
 fn default_eps_on_an_ellipsoid_meets_every_invariant() {
     let map = ellipsoid();
     let engine = build(&map, Config::paper_defaults());
