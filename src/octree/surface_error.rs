@@ -239,6 +239,66 @@ mod tests {
         assert!((d - 0.5f64.sqrt()).abs() < 1e-15);
     }
 
+    /// The cube boundary itself, scaled: every face is flat.
+    #[derive(Debug)]
+    struct Scaled(Vec<SurfaceSample>);
+
+    impl CubeSurfaceMap for Scaled {
+        fn surface_point(&self, p: DVec3) -> DVec3 {
+            2.0 * p
+        }
+        fn samples(&self) -> &[SurfaceSample] {
+            &self.0
+        }
+        fn fingerprint(&self) -> u64 {
+            0
+        }
+    }
+
+    fn corners(map: &dyn CubeSurfaceMap, sq: BoundarySquare) -> [DVec3; 4] {
+        [(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)]
+            .map(|(s, t)| map.surface_point(sq.cube_point(s, t)))
+    }
+
+    #[test]
+    fn a_flat_surface_has_no_error_and_a_sphere_its_sagitta() {
+        let cube: Vec<DVec3> = (0..=10)
+            .flat_map(|i| (0..=10).map(move |j| DVec3::new(i as f64 / 10.0, j as f64 / 10.0, 1.0)))
+            .collect();
+        let flat = Scaled(
+            cube.iter()
+                .map(|&c| SurfaceSample {
+                    cube: c,
+                    surface: 2.0 * c,
+                })
+                .collect(),
+        );
+        let sq = BoundarySquare {
+            face: CubeFace::ZMax,
+            lo: [0.25, 0.5],
+            size: 0.5,
+        };
+        let index = SampleIndex::new(flat.samples());
+        let e = face_error(&flat, &index, sq, &corners(&flat, sq)).unwrap_or(f64::NAN);
+        assert!(e < 1e-15, "{e}");
+        // The whole ZMax face on the unit sphere: the bilinear face through the corners
+        // (±1,±1,1)/√3 is the plane z = 1/√3, the farthest surface point (0,0,1).
+        let sphere = crate::resources::RadialMap::new(
+            DVec3::ZERO,
+            crate::resources::RadialShape::Ellipsoid { radii: DVec3::ONE },
+            16,
+        );
+        let index = SampleIndex::new(sphere.samples());
+        let sq = BoundarySquare {
+            face: CubeFace::ZMax,
+            lo: [0.0, 0.0],
+            size: 1.0,
+        };
+        let e = face_error(&sphere, &index, sq, &corners(&sphere, sq)).unwrap_or(f64::NAN);
+        let sagitta = 1.0 - 1.0 / 3f64.sqrt();
+        assert!((e - sagitta).abs() < 1e-12, "{e} vs {sagitta}");
+    }
+
     #[test]
     fn samples_on_edges_go_to_both_faces() {
         let s = SurfaceSample {
