@@ -15,6 +15,7 @@ mod off;
 mod ply;
 mod stl;
 mod text;
+pub mod tmesh;
 pub mod vtu;
 
 use std::fmt;
