@@ -30,6 +30,7 @@
 #![warn(missing_docs)]
 
 pub mod access;
+pub mod bezier;
 pub mod config;
 pub mod engine;
 pub mod error;

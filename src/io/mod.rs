@@ -1,5 +1,6 @@
 //! Reading meshes from files and writing outputs atomically.
 
+pub mod iga;
 mod obj;
 pub mod vtu;
 

@@ -1,0 +1,348 @@
+//! The Bézier extraction file `tspline.iga`, `volume` variant of the Rhino T-spline plug-in
+//! layout read by tIGAr and GeoPDEs (docs/formats.md §2), and a parser for it.
+//!
+//! ```text
+//! type volume
+//! nodeN <n>
+//! elemN <m>
+//! node <x> <y> <z> <w>            (n lines)
+//! belem <n_e> 3 3 3               (per element)
+//! <n_e global node ids, 0-based>
+//! <n_e rows of 64 coefficients, ξ fastest>
+//! set <count> node|elem <name> <ids…>   (optional)
+//! ```
+//! Numbers are written in Rust's shortest round-trip scientific form (`{:e}`), so parsing the
+//! file back reproduces every f64 bit for bit.
+
+use std::fmt::Write as _;
+
+use glam::DVec3;
+
+/// One Bézier element of the file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct IgaElement {
+    /// Degrees (3,3,3 for the T-spline; kept for the `belem` line).
+    pub degrees: [usize; 3],
+    /// Global node ids of the n_e active functions.
+    pub nodes: Vec<usize>,
+    /// Extraction operator, row-major n_e × (p0+1)(p1+1)(p2+1).
+    pub operator: Vec<f64>,
+}
+
+/// Whether a named set lists nodes or elements.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SetKind {
+    /// Node ids.
+    Node,
+    /// Element ids.
+    Elem,
+}
+
+/// A named set of node or element ids.
+#[derive(Debug, Clone, PartialEq)]
+pub struct IgaSet {
+    /// Node or element set.
+    pub kind: SetKind,
+    /// Name (one whitespace-free token).
+    pub name: String,
+    /// The ids.
+    pub ids: Vec<usize>,
+}
+
+/// The contents of a `volume` `.iga` file.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct IgaVolume {
+    /// Cartesian control points.
+    pub nodes: Vec<DVec3>,
+    /// Control weights (one per node).
+    pub weights: Vec<f64>,
+    /// Bézier elements.
+    pub elements: Vec<IgaElement>,
+    /// Optional named sets.
+    pub sets: Vec<IgaSet>,
+}
+
+/// Why a `.iga` file could not be parsed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum IgaError {
+    /// The file ended early.
+    #[error("file ends at line {line} while reading {expected}")]
+    UnexpectedEnd {
+        /// Last line read.
+        line: usize,
+        /// What was expected.
+        expected: &'static str,
+    },
+    /// A keyword was missing.
+    #[error("line {line}: expected keyword {expected}")]
+    Keyword {
+        /// Line (1-based).
+        line: usize,
+        /// The keyword.
+        expected: &'static str,
+    },
+    /// The type is not `volume`.
+    #[error("line {line}: only type volume is supported")]
+    NotVolume {
+        /// Line (1-based).
+        line: usize,
+    },
+    /// A number did not parse.
+    #[error("line {line}, token {token}: not a valid {expected}")]
+    BadNumber {
+        /// Line (1-based).
+        line: usize,
+        /// Token index on the line (0-based).
+        token: usize,
+        /// What was expected.
+        expected: &'static str,
+    },
+    /// A node id is out of range.
+    #[error("element {element}: node id {id} out of range (nodeN {n_nodes})")]
+    NodeId {
+        /// Element.
+        element: usize,
+        /// The id.
+        id: usize,
+        /// Number of nodes.
+        n_nodes: usize,
+    },
+    /// Unexpected content after the elements.
+    #[error("line {line}: unexpected content after the elements")]
+    Trailing {
+        /// Line (1-based).
+        line: usize,
+    },
+}
+
+/// Writes the file contents. The header comment notes the zero-boundary-weight convention.
+pub fn write_iga(volume: &IgaVolume) -> String {
+    let mut s = String::new();
+    s.push_str("# tsolid solid T-spline, Bezier extraction (volume variant of the Rhino T-spline .iga layout)\n");
+    s.push_str("# rows: one per active T-spline function, columns: Bernstein index, xi fastest (Zhang-Wang-Hughes Eq. 9)\n");
+    s.push_str("# boundary convention: every T-spline function vanishes on the boundary (zero knot intervals),\n");
+    s.push_str("# so Bezier weights of boundary faces are 0 and the rational map is a removable 0/0 there;\n");
+    s.push_str("# quadrature points are interior, but boundary integrals must first cancel the common (1-s) or s\n");
+    s.push_str("# factor of numerator and weight (q_k = 3 p_k/(3-k), resp. q_{k-1} = 3 p_k/k)\n");
+    s.push_str("type volume\n");
+    let _ = writeln!(s, "nodeN {}", volume.nodes.len());
+    let _ = writeln!(s, "elemN {}", volume.elements.len());
+    for (p, w) in volume.nodes.iter().zip(&volume.weights) {
+        let _ = writeln!(s, "node {:e} {:e} {:e} {:e}", p.x, p.y, p.z, w);
+    }
+    for e in &volume.elements {
+        let [p0, p1, p2] = e.degrees;
+        let _ = writeln!(s, "belem {} {p0} {p1} {p2}", e.nodes.len());
+        write_tokens(&mut s, e.nodes.iter());
+        let width = (p0 + 1) * (p1 + 1) * (p2 + 1);
+        for row in e.operator.chunks(width.max(1)) {
+            let mut first = true;
+            for v in row {
+                if !first {
+                    s.push(' ');
+                }
+                first = false;
+                let _ = write!(s, "{v:e}");
+            }
+            s.push('\n');
+        }
+    }
+    for set in &volume.sets {
+        let kind = match set.kind {
+            SetKind::Node => "node",
+            SetKind::Elem => "elem",
+        };
+        let _ = write!(s, "set {} {kind} {}", set.ids.len(), set.name);
+        for id in &set.ids {
+            let _ = write!(s, " {id}");
+        }
+        s.push('\n');
+    }
+    s
+}
+
+fn write_tokens<T: std::fmt::Display>(s: &mut String, items: impl Iterator<Item = T>) {
+    let mut first = true;
+    for v in items {
+        if !first {
+            s.push(' ');
+        }
+        first = false;
+        let _ = write!(s, "{v}");
+    }
+    s.push('\n');
+}
+
+/// Token stream over non-comment lines, with 1-based line numbers and token indices.
+struct Tokens<'a> {
+    items: Vec<(usize, usize, &'a str)>,
+    pos: usize,
+}
+
+impl<'a> Tokens<'a> {
+    fn new(text: &'a str) -> Self {
+        let mut items = Vec::new();
+        for (l, line) in text.lines().enumerate() {
+            if line.trim_start().starts_with('#') {
+                continue;
+            }
+            for (t, tok) in line.split_whitespace().enumerate() {
+                items.push((l + 1, t, tok));
+            }
+        }
+        Tokens { items, pos: 0 }
+    }
+
+    fn line(&self) -> usize {
+        self.items
+            .get(self.pos.min(self.items.len().saturating_sub(1)))
+            .map_or(0, |t| t.0)
+    }
+
+    fn next(&mut self, expected: &'static str) -> Result<(usize, usize, &'a str), IgaError> {
+        let item = self.items.get(self.pos).copied().ok_or(IgaError::UnexpectedEnd {
+            line: self.line(),
+            expected,
+        })?;
+        self.pos += 1;
+        Ok(item)
+    }
+
+    fn keyword(&mut self, kw: &'static str) -> Result<(), IgaError> {
+        let (line, _, tok) = self.next(kw)?;
+        if tok == kw {
+            Ok(())
+        } else {
+            Err(IgaError::Keyword { line, expected: kw })
+        }
+    }
+
+    fn usize(&mut self, expected: &'static str) -> Result<usize, IgaError> {
+        let (line, token, tok) = self.next(expected)?;
+        tok.parse().map_err(|_| IgaError::BadNumber {
+            line,
+            token,
+            expected,
+        })
+    }
+
+    fn f64(&mut self, expected: &'static str) -> Result<f64, IgaError> {
+        let (line, token, tok) = self.next(expected)?;
+        tok.parse().map_err(|_| IgaError::BadNumber {
+            line,
+            token,
+            expected,
+        })
+    }
+}
+
+/// Parses a `volume` `.iga` file.
+pub fn parse_iga(text: &str) -> Result<IgaVolume, IgaError> {
+    let mut t = Tokens::new(text);
+    t.keyword("type")?;
+    let (line, _, ty) = t.next("volume")?;
+    if ty != "volume" {
+        return Err(IgaError::NotVolume { line });
+    }
+    t.keyword("nodeN")?;
+    let n_nodes = t.usize("node count")?;
+    t.keyword("elemN")?;
+    let n_elements = t.usize("element count")?;
+    let mut volume = IgaVolume {
+        nodes: Vec::with_capacity(n_nodes),
+        weights: Vec::with_capacity(n_nodes),
+        ..IgaVolume::default()
+    };
+    for _ in 0..n_nodes {
+        t.keyword("node")?;
+        let p = DVec3::new(t.f64("x")?, t.f64("y")?, t.f64("z")?);
+        volume.nodes.push(p);
+        volume.weights.push(t.f64("weight")?);
+    }
+    for element in 0..n_elements {
+        t.keyword("belem")?;
+        let n_e = t.usize("active function count")?;
+        let degrees = [t.usize("degree")?, t.usize("degree")?, t.usize("degree")?];
+        let mut nodes = Vec::with_capacity(n_e);
+        for _ in 0..n_e {
+            let id = t.usize("node id")?;
+            if id >= n_nodes {
+                return Err(IgaError::NodeId {
+                    element,
+                    id,
+                    n_nodes,
+                });
+            }
+            nodes.push(id);
+        }
+        let width = (degrees[0] + 1) * (degrees[1] + 1) * (degrees[2] + 1);
+        let mut operator = Vec::with_capacity(n_e * width);
+        for _ in 0..n_e * width {
+            operator.push(t.f64("coefficient")?);
+        }
+        volume.elements.push(IgaElement {
+            degrees,
+            nodes,
+            operator,
+        });
+    }
+    while t.pos < t.items.len() {
+        let (line, _, tok) = t.next("set")?;
+        if tok != "set" {
+            return Err(IgaError::Trailing { line });
+        }
+        let count = t.usize("set size")?;
+        let (line, _, kind) = t.next("set kind")?;
+        let kind = match kind {
+            "node" => SetKind::Node,
+            "elem" => SetKind::Elem,
+            _ => {
+                return Err(IgaError::Keyword {
+                    line,
+                    expected: "node or elem",
+                })
+            }
+        };
+        let (_, _, name) = t.next("set name")?;
+        let mut ids = Vec::with_capacity(count);
+        for _ in 0..count {
+            ids.push(t.usize("set id")?);
+        }
+        volume.sets.push(IgaSet {
+            kind,
+            name: name.to_string(),
+            ids,
+        });
+    }
+    Ok(volume)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn errors_name_the_line() {
+        assert_eq!(
+            parse_iga("type surface\n"),
+            Err(IgaError::NotVolume { line: 1 })
+        );
+        assert_eq!(
+            parse_iga("# c\ntype volume\nnodeN x\n"),
+            Err(IgaError::BadNumber {
+                line: 3,
+                token: 1,
+                expected: "node count"
+            })
+        );
+        let text = "type volume\nnodeN 1\nelemN 1\nnode 0 0 0 1\nbelem 1 0 0 0\n5\n1\n";
+        assert_eq!(
+            parse_iga(text),
+            Err(IgaError::NodeId {
+                element: 0,
+                id: 5,
+                n_nodes: 1
+            })
+        );
+    }
+}
