@@ -135,7 +135,8 @@ fn grid_elements(solid: &TensorSolid) -> Vec<GridElement> {
                     for b in 0..4 {
                         for a in 0..4 {
                             let abc = [a, b, c];
-                            let f: [usize; 3] = std::array::from_fn(|d| o[d].first_function + abc[d]);
+                            let f: [usize; 3] =
+                                std::array::from_fn(|d| o[d].first_function + abc[d]);
                             functions.push(solid.index(f));
                             // Kronecker C^ζ ⊗ C^η ⊗ C^ξ, ξ fastest.
                             let rows: [[f64; 4]; 3] = std::array::from_fn(|d| {
@@ -199,9 +200,7 @@ fn borden_kronecker_equals_row_wise_extraction_and_the_direct_nurbs() {
                 let f = e.functions[row];
                 let n = solid.n();
                 let abc = [f % n[0], (f / n[0]) % n[1], f / (n[0] * n[1])];
-                let direct: f64 = (0..3)
-                    .map(|d| solid.basis_1d(d, abc[d], t[d]))
-                    .product();
+                let direct: f64 = (0..3).map(|d| solid.basis_1d(d, abc[d], t[d])).product();
                 assert!((value - direct).abs() <= 1e-13, "{value} vs {direct}");
             }
             worst_geometry = worst_geometry.max((bez.eval(s) - solid.eval(t)).length());
@@ -225,8 +224,13 @@ const ZETA_BOUNDARY: [[f64; 5]; 3] = [
 /// A boundary-layer element: uniform cubic in ξ (and in η unless `eta_boundary`, when η uses
 /// the mirrored boundary knots at its low end), boundary face at ζ = 1.
 /// Returns the element and the control points of the boundary nodes (ζ index 2), a + 4b.
-fn boundary_element(rng: &mut Rng, eta_boundary: bool, offset: DVec3) -> (RationalBezier, Vec<DVec3>) {
-    let uniform: [[f64; 5]; 4] = std::array::from_fn(|a| std::array::from_fn(|t| (a + t) as f64 - 3.0));
+fn boundary_element(
+    rng: &mut Rng,
+    eta_boundary: bool,
+    offset: DVec3,
+) -> (RationalBezier, Vec<DVec3>) {
+    let uniform: [[f64; 5]; 4] =
+        std::array::from_fn(|a| std::array::from_fn(|t| (a + t) as f64 - 3.0));
     let eta_low: [[f64; 5]; 3] = std::array::from_fn(|b| {
         let z = ZETA_BOUNDARY[2 - b];
         std::array::from_fn(|t| 1.0 - z[4 - t])
@@ -249,7 +253,8 @@ fn boundary_element(rng: &mut Rng, eta_boundary: bool, offset: DVec3) -> (Ration
                 let rx = bspline::extraction_row(kx, 0.0, 1.0).expect("valid");
                 m.extend(tensor_row(&rx, &ry, &rz));
                 let greville = |k: &[f64; 5]| (k[1] + k[2] + k[3]) / 3.0;
-                let p = DVec3::new(greville(kx), greville(ky), greville(kz)) + rng.vec3(0.03) + offset;
+                let p =
+                    DVec3::new(greville(kx), greville(ky), greville(kz)) + rng.vec3(0.03) + offset;
                 points.push(p);
                 weights.push(1.0);
                 if c == 2 {
@@ -293,8 +298,14 @@ fn boundary_cancellation_reproduces_the_map_inside_and_its_limit_on_the_face() {
             let k: [f64; 5] = std::array::from_fn(|t| (a + t) as f64 - 3.0);
             bspline::extraction_row(&k, 0.0, 1.0).expect("valid")
         });
-        let nu: Vec<f64> = rows.iter().map(|r| (0..4).map(|k| r[k] * bu[k]).sum()).collect();
-        let nv: Vec<f64> = rows.iter().map(|r| (0..4).map(|k| r[k] * bv[k]).sum()).collect();
+        let nu: Vec<f64> = rows
+            .iter()
+            .map(|r| (0..4).map(|k| r[k] * bu[k]).sum())
+            .collect();
+        let nv: Vec<f64> = rows
+            .iter()
+            .map(|r| (0..4).map(|k| r[k] * bv[k]).sum())
+            .collect();
         let mut surface = DVec3::ZERO;
         for b in 0..4 {
             for a in 0..4 {
@@ -302,8 +313,14 @@ fn boundary_cancellation_reproduces_the_map_inside_and_its_limit_on_the_face() {
             }
         }
         let on_face = r.eval(DVec3::new(u, v, 1.0));
-        assert!((on_face - surface).length() <= 1e-13, "{on_face} vs {surface}");
-        assert!(e.eval(DVec3::new(u, v, 1.0)).is_nan(), "uncancelled 0/0 on the face");
+        assert!(
+            (on_face - surface).length() <= 1e-13,
+            "{on_face} vs {surface}"
+        );
+        assert!(
+            e.eval(DVec3::new(u, v, 1.0)).is_nan(),
+            "uncancelled 0/0 on the face"
+        );
         let near = e.eval(DVec3::new(u, v, 1.0 - 1e-7));
         assert!((near - surface).length() <= 1e-6);
         // The normal derivative does not vanish: det J > 0 on the face.
@@ -338,8 +355,11 @@ fn curved(rng: &mut Rng, amplitude: f64) -> RationalBezier {
     lattice(&weights, |i, j, k| {
         let s = DVec3::new(i as f64, j as f64, k as f64) / 3.0;
         // A bent brick: sheared and curved, plus random bumps.
-        DVec3::new(2.0 * s.x + 0.3 * s.y * s.y, s.y + 0.2 * s.x * s.z, 0.5 * s.z + 0.1 * s.x)
-            + bumps[i + 4 * j + 16 * k]
+        DVec3::new(
+            2.0 * s.x + 0.3 * s.y * s.y,
+            s.y + 0.2 * s.x * s.z,
+            0.5 * s.z + 0.1 * s.x,
+        ) + bumps[i + 4 * j + 16 * k]
     })
 }
 
@@ -449,7 +469,10 @@ fn data_array<'a>(xml: &'a str, name: &str) -> Vec<&'a str> {
     let tag = format!("Name=\"{name}\"");
     let start = xml.find(&tag).expect("array present");
     let body_start = start + xml[start..].find('>').expect("tag closes") + 1;
-    let body_end = body_start + xml[body_start..].find("</DataArray>").expect("array closes");
+    let body_end = body_start
+        + xml[body_start..]
+            .find("</DataArray>")
+            .expect("array closes");
     xml[body_start..body_end].split_whitespace().collect()
 }
 
@@ -470,7 +493,10 @@ fn bezier_vtu_is_read_by_vtk_with_rational_weights_and_degrees() {
     elements.push(boundary_element(&mut rng, true, DVec3::new(3.0, 3.0, 0.0)).0);
     let written = vtk::written_cells(&elements).expect("cancellable");
     let degrees: Vec<[usize; 3]> = written.iter().map(|c| c.degrees).collect();
-    assert_eq!(degrees, vec![[3, 3, 3], [3, 3, 3], [3, 3, 3], [3, 3, 2], [3, 2, 2]]);
+    assert_eq!(
+        degrees,
+        vec![[3, 3, 3], [3, 3, 3], [3, 3, 3], [3, 3, 2], [3, 2, 2]]
+    );
     let cell_data: Vec<BezierCellData> = elements
         .iter()
         .enumerate()
@@ -564,7 +590,10 @@ fn bezier_vtu_is_read_by_vtk_with_rational_weights_and_degrees() {
             match out.status.code() {
                 Some(0) => eprintln!("{}", String::from_utf8_lossy(&out.stdout).trim()),
                 Some(3) => {
-                    assert!(!ci, "CI is set but the vtk Python package is missing: {stderr}");
+                    assert!(
+                        !ci,
+                        "CI is set but the vtk Python package is missing: {stderr}"
+                    );
                     eprintln!("warning: vtk Python package missing; VTK check skipped ({stderr})");
                 }
                 _ => panic!("vtk_check.py failed ({:?}): {stderr}", out.status),

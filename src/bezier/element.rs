@@ -185,7 +185,8 @@ impl RationalBezier {
                 });
             }
         }
-        if let Some(row) = (0..expected).find(|&j| !points[j].is_finite() || !weights[j].is_finite())
+        if let Some(row) =
+            (0..expected).find(|&j| !points[j].is_finite() || !weights[j].is_finite())
         {
             return Err(BezierError::NonFinite { row });
         }
@@ -210,9 +211,18 @@ impl RationalBezier {
     pub fn homogeneous(&self) -> [Tensor; 4] {
         [
             Tensor::new(self.degrees, self.weights.clone()),
-            Tensor::new(self.degrees, self.weighted_points.iter().map(|p| p.x).collect()),
-            Tensor::new(self.degrees, self.weighted_points.iter().map(|p| p.y).collect()),
-            Tensor::new(self.degrees, self.weighted_points.iter().map(|p| p.z).collect()),
+            Tensor::new(
+                self.degrees,
+                self.weighted_points.iter().map(|p| p.x).collect(),
+            ),
+            Tensor::new(
+                self.degrees,
+                self.weighted_points.iter().map(|p| p.y).collect(),
+            ),
+            Tensor::new(
+                self.degrees,
+                self.weighted_points.iter().map(|p| p.z).collect(),
+            ),
         ]
     }
 
@@ -288,7 +298,11 @@ impl RationalBezier {
     pub fn cancel_zero_faces(&self) -> Result<(RationalBezier, CancelledFaces), BezierError> {
         let (h, faces) = self.cancelled_homogeneous();
         let out = RationalBezier::from_homogeneous(&h);
-        if let Some((index, &weight)) = out.weights.iter().enumerate().find(|(_, &w)| !(w > 0.0))
+        if let Some((index, &weight)) = out
+            .weights
+            .iter()
+            .enumerate()
+            .find(|(_, &w)| w.is_nan() || w <= 0.0)
         {
             return Err(BezierError::NonPositiveWeight { index, weight });
         }
@@ -299,7 +313,7 @@ impl RationalBezier {
     pub fn cancelled_homogeneous(&self) -> ([Tensor; 4], CancelledFaces) {
         let mut h = self.homogeneous();
         let mut faces = [[false; 2]; 3];
-        for dir in 0..3 {
+        for (dir, dir_faces) in faces.iter_mut().enumerate() {
             for (side, end) in [End::Low, End::High].into_iter().enumerate() {
                 let scale = h[0].coeffs.iter().fold(0.0f64, |m, w| m.max(w.abs()));
                 if h[0].degrees[dir] == 0 || scale == 0.0 {
@@ -307,7 +321,7 @@ impl RationalBezier {
                 }
                 if h[0].face_max_abs(dir, end) <= ZERO_FACE_TOLERANCE * scale {
                     h = h.map(|t| t.cancel_factor(dir, end));
-                    faces[dir][side] = true;
+                    dir_faces[side] = true;
                 }
             }
         }
@@ -358,7 +372,10 @@ mod tests {
         );
         assert_eq!(
             RationalBezier::from_extraction(&m[..64], &[0.0], &pts[..1]),
-            Err(BezierError::BadWeight { function: 0, weight: 0.0 })
+            Err(BezierError::BadWeight {
+                function: 0,
+                weight: 0.0
+            })
         );
     }
 }

@@ -10,7 +10,7 @@
 use glam::{DMat3, DVec3};
 
 use super::element::RationalBezier;
-use crate::math::bernstein::Tensor;
+use crate::math::bernstein::{binomial, Tensor};
 
 /// The two Gauss–Legendre points of [0,1]: (1 ∓ 1/√3)/2.
 pub const GAUSS_POINTS: [f64; 2] = [0.211_324_865_405_187_1, 0.788_675_134_594_812_9];
@@ -43,41 +43,167 @@ pub fn gauss_scaled_jacobians(element: &RationalBezier) -> [f64; 8] {
 }
 
 /// Bernstein coefficients of det[H, ∂₀H, ∂₁H, ∂₂H] with H = (W, W·x, W·y, W·z) given as four
-/// tensor polynomials of equal degrees (Laplace expansion over 2×2 minors, exact products).
+/// tensor polynomials of equal degrees p (every p_d ≥ 1); the result has degrees 4p−1.
+///
+/// Exact Bernstein arithmetic, organised for speed: expansion along the H column,
+/// det = Σ_r (−1)^r H_r·D_r, where D_r is the 3×3 minor of the derivative columns (itself
+/// expanded over the 2×2 minors of ∂₁H, ∂₂H). All products are done in the scaled basis
+/// C(n,i)·B^n_i (where a product is a plain convolution of coefficient arrays) with the larger
+/// factor stored zero-padded in the strides of the result, so that each term is one contiguous
+/// axpy; the result is unscaled once at the end.
 pub fn det_numerator_of(h: &[Tensor; 4]) -> Tensor {
-    let d: [[Tensor; 4]; 3] = std::array::from_fn(|dir| std::array::from_fn(|r| h[r].derivative(dir)));
-    // Minors of columns (H, ∂₀H) and of (∂₁H, ∂₂H) for row pairs (r,s).
-    let minor = |a: &[Tensor; 4], b: &[Tensor; 4], r: usize, s: usize| {
-        let mut m = a[r].product(&b[s]);
-        m.add_scaled(&a[s].product(&b[r]), -1.0);
-        m
-    };
-    // (pair, complementary pair, sign (−1)^(r+s+1)).
-    const PAIRS: [([usize; 2], [usize; 2], f64); 6] = [
-        ([0, 1], [2, 3], 1.0),
-        ([0, 2], [1, 3], -1.0),
-        ([0, 3], [1, 2], 1.0),
-        ([1, 2], [0, 3], 1.0),
-        ([1, 3], [0, 2], -1.0),
-        ([2, 3], [0, 1], 1.0),
-    ];
-    let mut out: Option<Tensor> = None;
-    for ([r, s], [u, v], sign) in PAIRS {
-        let left = minor(h, &d[0], r, s);
-        let right = minor(&d[1], &d[2], u, v);
-        let term = left.product(&right);
-        match out.as_mut() {
-            None => {
-                let mut t = term;
-                if sign < 0.0 {
-                    t.coeffs.iter_mut().for_each(|c| *c = -*c);
-                }
-                out = Some(t);
-            }
-            Some(acc) => acc.add_scaled(&term, sign),
+    let p = h[0].degrees;
+    assert!(
+        p.iter().all(|&d| d >= 1) && h.iter().all(|t| t.degrees == p),
+        "invariant: four components of equal degrees ≥ 1"
+    );
+    let deg_m = [2 * p[0], 2 * p[1] - 1, 2 * p[2] - 1];
+    let deg_d = [3 * p[0] - 1, 3 * p[1] - 1, 3 * p[2] - 1];
+    let deg_n = [4 * p[0] - 1, 4 * p[1] - 1, 4 * p[2] - 1];
+    let layout_d = Layout::of(deg_d);
+    let layout_n = Layout::of(deg_n);
+    let hs: [Scaled; 4] = std::array::from_fn(|r| Scaled::of(&h[r]));
+    let d: [[Scaled; 4]; 3] =
+        std::array::from_fn(|dir| std::array::from_fn(|r| Scaled::of(&h[r].derivative(dir))));
+    // ∂₂H padded in the layout of D (where the 2×2 minors live).
+    let d2_padded: [Vec<f64>; 4] = std::array::from_fn(|r| layout_d.pad(&d[2][r]));
+    let d2_degrees = d[2][0].degrees;
+    // 2×2 minors m[r][s] = ∂₁H_r ∂₂H_s − ∂₁H_s ∂₂H_r (r < s), in the layout of D.
+    let mut minors: [[Vec<f64>; 4]; 4] = Default::default();
+    for r in 0..4 {
+        for s in r + 1..4 {
+            let mut m = vec![0.0; layout_d.len];
+            layout_d.conv_acc(&mut m, &d[1][r], &d2_padded[s], d2_degrees, 1.0);
+            layout_d.conv_acc(&mut m, &d[1][s], &d2_padded[r], d2_degrees, -1.0);
+            minors[r][s] = m;
         }
     }
-    out.expect("invariant: six Laplace terms")
+    let mut numerator = vec![0.0; layout_n.len];
+    for (r, h_r) in hs.iter().enumerate() {
+        // D_r: rows (a,b,c) = the three rows other than r.
+        let rows: Vec<usize> = (0..4).filter(|&q| q != r).collect();
+        let (a, b, c) = (rows[0], rows[1], rows[2]);
+        let mut dr = vec![0.0; layout_d.len];
+        layout_d.conv_acc(&mut dr, &d[0][a], &minors[b][c], deg_m, 1.0);
+        layout_d.conv_acc(&mut dr, &d[0][b], &minors[a][c], deg_m, -1.0);
+        layout_d.conv_acc(&mut dr, &d[0][c], &minors[a][b], deg_m, 1.0);
+        let dr_padded = layout_n.repack(&dr, &layout_d, deg_d);
+        let sign = if r % 2 == 0 { 1.0 } else { -1.0 };
+        layout_n.conv_acc(&mut numerator, h_r, &dr_padded, deg_d, sign);
+    }
+    // Unscale: divide by C(n0,i)·C(n1,j)·C(n2,k).
+    let b: [Vec<f64>; 3] =
+        std::array::from_fn(|dir| (0..=deg_n[dir]).map(|i| binomial(deg_n[dir], i)).collect());
+    let mut idx = 0;
+    for k in 0..=deg_n[2] {
+        for j in 0..=deg_n[1] {
+            let bjk = b[1][j] * b[2][k];
+            for bi in &b[0] {
+                numerator[idx] /= bi * bjk;
+                idx += 1;
+            }
+        }
+    }
+    Tensor::new(deg_n, numerator)
+}
+
+/// A tensor polynomial's coefficients in the scaled basis C(n,i)·B^n_i (compact layout).
+struct Scaled {
+    degrees: [usize; 3],
+    coeffs: Vec<f64>,
+}
+
+impl Scaled {
+    fn of(t: &Tensor) -> Scaled {
+        let [p0, p1, p2] = t.degrees;
+        let mut coeffs = t.coeffs.clone();
+        let mut idx = 0;
+        for k in 0..=p2 {
+            for j in 0..=p1 {
+                let bjk = binomial(p1, j) * binomial(p2, k);
+                for i in 0..=p0 {
+                    coeffs[idx] *= bjk * binomial(p0, i);
+                    idx += 1;
+                }
+            }
+        }
+        Scaled {
+            degrees: t.degrees,
+            coeffs,
+        }
+    }
+}
+
+/// Strides of a dense tensor of given degrees, used to hold factors zero-padded.
+struct Layout {
+    strides: [usize; 3],
+    len: usize,
+}
+
+impl Layout {
+    fn of(degrees: [usize; 3]) -> Layout {
+        let s1 = degrees[0] + 1;
+        let s2 = s1 * (degrees[1] + 1);
+        Layout {
+            strides: [1, s1, s2],
+            len: s2 * (degrees[2] + 1),
+        }
+    }
+
+    fn pad(&self, t: &Scaled) -> Vec<f64> {
+        let mut out = vec![0.0; self.len];
+        let [p0, p1, p2] = t.degrees;
+        let mut idx = 0;
+        for k in 0..=p2 {
+            for j in 0..=p1 {
+                let base = j * self.strides[1] + k * self.strides[2];
+                out[base..base + p0 + 1].copy_from_slice(&t.coeffs[idx..idx + p0 + 1]);
+                idx += p0 + 1;
+            }
+        }
+        out
+    }
+
+    /// Copies a tensor of `degrees` held in layout `from` into this layout.
+    fn repack(&self, values: &[f64], from: &Layout, degrees: [usize; 3]) -> Vec<f64> {
+        let mut out = vec![0.0; self.len];
+        for k in 0..=degrees[2] {
+            for j in 0..=degrees[1] {
+                let src = j * from.strides[1] + k * from.strides[2];
+                let dst = j * self.strides[1] + k * self.strides[2];
+                out[dst..dst + degrees[0] + 1].copy_from_slice(&values[src..src + degrees[0] + 1]);
+            }
+        }
+        out
+    }
+
+    /// out += sign · a ⊛ b in the scaled basis, with `a` compact and `b` (of degrees
+    /// `b_degrees`) padded in this layout: one contiguous axpy per coefficient of `a` and
+    /// z-slab of `b` (the zero padding between slabs is skipped).
+    fn conv_acc(&self, out: &mut [f64], a: &Scaled, b: &[f64], b_degrees: [usize; 3], sign: f64) {
+        let [p0, p1, p2] = a.degrees;
+        let [s1, s2] = [self.strides[1], self.strides[2]];
+        let slab = b_degrees[1] * s1 + b_degrees[0] + 1;
+        let mut idx = 0;
+        for k in 0..=p2 {
+            for j in 0..=p1 {
+                for i in 0..=p0 {
+                    let av = sign * a.coeffs[idx];
+                    idx += 1;
+                    if av == 0.0 {
+                        continue;
+                    }
+                    let off = i + j * s1 + k * s2;
+                    for kb in 0..=b_degrees[2] {
+                        let (o0, b0) = (off + kb * s2, kb * s2);
+                        for (o, &bv) in out[o0..o0 + slab].iter_mut().zip(&b[b0..b0 + slab]) {
+                            *o += av * bv;
+                        }
+                    }
+                }
+            }
+        }
+    }
 }
 
 /// The det-J numerator of the element after cancelling zero-weight boundary faces (so it does
@@ -141,7 +267,12 @@ pub fn certify_numerator(numerator: Tensor, max_depth: u32) -> Certificate {
     stats
 }
 
-fn classify_box(t: Tensor, depth: u32, max_depth: u32, stats: &mut Certificate) -> CertificateClass {
+fn classify_box(
+    t: Tensor,
+    depth: u32,
+    max_depth: u32,
+    stats: &mut Certificate,
+) -> CertificateClass {
     stats.boxes += 1;
     stats.depth = stats.depth.max(depth);
     if t.corners().iter().any(|&c| c < 0.0) {
@@ -221,9 +352,67 @@ mod tests {
         RationalBezier::from_points([3, 3, 3], &points, &[1.0; 64]).expect("valid lattice")
     }
 
+    /// The straightforward Laplace expansion over 2×2 minors with [`Tensor::product`].
+    fn det_numerator_reference(h: &[Tensor; 4]) -> Tensor {
+        let d: [[Tensor; 4]; 3] =
+            std::array::from_fn(|dir| std::array::from_fn(|r| h[r].derivative(dir)));
+        let minor = |a: &[Tensor; 4], b: &[Tensor; 4], r: usize, s: usize| {
+            let mut m = a[r].product(&b[s]);
+            m.add_scaled(&a[s].product(&b[r]), -1.0);
+            m
+        };
+        let pairs = [
+            ([0, 1], [2, 3], 1.0),
+            ([0, 2], [1, 3], -1.0),
+            ([0, 3], [1, 2], 1.0),
+            ([1, 2], [0, 3], 1.0),
+            ([1, 3], [0, 2], -1.0),
+            ([2, 3], [0, 1], 1.0),
+        ];
+        let mut out = Tensor::zeros([
+            4 * h[0].degrees[0] - 1,
+            4 * h[0].degrees[1] - 1,
+            4 * h[0].degrees[2] - 1,
+        ]);
+        for ([r, s], [u, v], sign) in pairs {
+            let term = minor(h, &d[0], r, s).product(&minor(&d[1], &d[2], u, v));
+            out.add_scaled(&term, sign);
+        }
+        out
+    }
+
+    #[test]
+    fn fast_numerator_equals_the_reference_expansion() {
+        let mut seed = 1u64;
+        let mut next = move || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for degrees in [[3, 3, 3], [3, 3, 2], [2, 3, 2], [1, 2, 3]] {
+            let n = crate::math::bernstein::tensor_len(degrees);
+            let h: [Tensor; 4] = std::array::from_fn(|r| {
+                Tensor::new(
+                    degrees,
+                    (0..n)
+                        .map(|_| next() + if r == 0 { 2.0 } else { 0.0 })
+                        .collect(),
+                )
+            });
+            let fast = det_numerator_of(&h);
+            let reference = det_numerator_reference(&h);
+            assert_eq!(fast.degrees, reference.degrees);
+            let scale = reference.coeffs.iter().fold(0.0f64, |m, c| m.max(c.abs()));
+            for (a, b) in fast.coeffs.iter().zip(&reference.coeffs) {
+                assert!((a - b).abs() <= 1e-13 * scale, "{a} vs {b}");
+            }
+        }
+    }
+
     #[test]
     fn unit_cube_has_scaled_jacobian_one_and_is_certified() {
-        let e = lattice(|x, y, z| DVec3::new(x, y, z));
+        let e = lattice(DVec3::new);
         for j in gauss_scaled_jacobians(&e) {
             assert!((j - 1.0).abs() < 1e-14);
         }

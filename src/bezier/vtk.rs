@@ -126,7 +126,8 @@ pub fn bezier_grid(
         grid.push_cell(VTK_BEZIER_HEXAHEDRON, &nodes);
         degrees.extend(p.map(|d| d as i32));
     }
-    grid.point_data.push(DataArray::f64(RATIONAL_WEIGHTS, weights));
+    grid.point_data
+        .push(DataArray::f64(RATIONAL_WEIGHTS, weights));
     grid.rational_weights = Some(RATIONAL_WEIGHTS.to_string());
     grid.cell_data.push(DataArray {
         name: HIGHER_ORDER_DEGREES.to_string(),
@@ -148,7 +149,10 @@ pub fn bezier_grid(
     ));
     grid.cell_data.push(DataArray::u8(
         "irregular_zone",
-        cell_data.iter().map(|c| u8::from(c.irregular_zone)).collect(),
+        cell_data
+            .iter()
+            .map(|c| u8::from(c.irregular_zone))
+            .collect(),
     ));
     Ok(grid)
 }

@@ -96,7 +96,14 @@ mod tests {
 
     #[test]
     fn every_degree_gives_a_permutation() {
-        for p in [[1, 1, 1], [3, 3, 2], [2, 3, 3], [3, 2, 2], [2, 2, 2], [1, 2, 3]] {
+        for p in [
+            [1, 1, 1],
+            [3, 3, 2],
+            [2, 3, 3],
+            [3, 2, 2],
+            [2, 2, 2],
+            [1, 2, 3],
+        ] {
             let order = vtk_point_order(p);
             let mut seen = vec![false; order.len()];
             for [i, j, k] in &order {
@@ -105,8 +112,19 @@ mod tests {
                 seen[flat] = true;
             }
             assert!(seen.iter().all(|&s| s));
-            assert_eq!(order[..8], [[0, 0, 0], [p[0], 0, 0], [p[0], p[1], 0], [0, p[1], 0],
-                [0, 0, p[2]], [p[0], 0, p[2]], [p[0], p[1], p[2]], [0, p[1], p[2]]]);
+            assert_eq!(
+                order[..8],
+                [
+                    [0, 0, 0],
+                    [p[0], 0, 0],
+                    [p[0], p[1], 0],
+                    [0, p[1], 0],
+                    [0, 0, p[2]],
+                    [p[0], 0, p[2]],
+                    [p[0], p[1], p[2]],
+                    [0, p[1], p[2]]
+                ]
+            );
         }
     }
 }

@@ -200,10 +200,14 @@ impl<'a> Tokens<'a> {
     }
 
     fn next(&mut self, expected: &'static str) -> Result<(usize, usize, &'a str), IgaError> {
-        let item = self.items.get(self.pos).copied().ok_or(IgaError::UnexpectedEnd {
-            line: self.line(),
-            expected,
-        })?;
+        let item = self
+            .items
+            .get(self.pos)
+            .copied()
+            .ok_or(IgaError::UnexpectedEnd {
+                line: self.line(),
+                expected,
+            })?;
         self.pos += 1;
         Ok(item)
     }

@@ -32,9 +32,9 @@ pub fn basis(n: usize, s: f64, out: &mut [f64]) {
     let t = 1.0 - s;
     for d in 1..=n {
         let mut saved = 0.0;
-        for k in 0..d {
-            let tmp = out[k];
-            out[k] = saved + t * tmp;
+        for v in out.iter_mut().take(d) {
+            let tmp = *v;
+            *v = saved + t * tmp;
             saved = s * tmp;
         }
         out[d] = saved;
@@ -271,7 +271,10 @@ impl Tensor {
 
     /// Exact division by the boundary factor (1−s) or s along `dir` (see [`cancel_factor`]).
     pub fn cancel_factor(&self, dir: usize, end: End) -> Tensor {
-        assert!(self.degrees[dir] > 0, "invariant: cancel a factor of degree ≥ 1");
+        assert!(
+            self.degrees[dir] > 0,
+            "invariant: cancel a factor of degree ≥ 1"
+        );
         self.map_lines(dir, self.degrees[dir], |c| cancel_factor(c, end))
     }
 

@@ -94,8 +94,8 @@ pub fn eval(knots: &[f64; 5], t: f64, side: Side) -> [f64; 3] {
     for q in 1..=3 {
         for i in 0..4 - q {
             let left = div(t - knots[i], knots[i + q] - knots[i]) * levels[q - 1][i];
-            let right = div(knots[i + q + 1] - t, knots[i + q + 1] - knots[i + 1])
-                * levels[q - 1][i + 1];
+            let right =
+                div(knots[i + q + 1] - t, knots[i + q + 1] - knots[i + 1]) * levels[q - 1][i + 1];
             levels[q][i] = left + right;
         }
     }
@@ -109,8 +109,7 @@ pub fn eval(knots: &[f64; 5], t: f64, side: Side) -> [f64; 3] {
     // Second derivative: derivative of the degree-2 derivatives of the two degree-2 pieces.
     let d2_0 = d(2, 0, &levels[1]);
     let d2_1 = d(2, 1, &levels[1]);
-    let second = 3.0
-        * (div(d2_0, knots[3] - knots[0]) - div(d2_1, knots[4] - knots[1]));
+    let second = 3.0 * (div(d2_0, knots[3] - knots[0]) - div(d2_1, knots[4] - knots[1]));
     [levels[3][0], first, second]
 }
 
@@ -119,7 +118,7 @@ pub fn eval(knots: &[f64; 5], t: f64, side: Side) -> [f64; 3] {
 /// inside; outside the support the row is zero.
 pub fn extraction_row(knots: &[f64; 5], a: f64, b: f64) -> Result<[f64; 4], BsplineError> {
     check_knots(knots)?;
-    if !(a < b) || !a.is_finite() || !b.is_finite() {
+    if a >= b || !a.is_finite() || !b.is_finite() {
         return Err(BsplineError::EmptyInterval { a, b });
     }
     if let Some(&knot) = knots.iter().find(|&&k| a < k && k < b) {
@@ -149,12 +148,15 @@ pub fn extraction_row(knots: &[f64; 5], a: f64, b: f64) -> Result<[f64; 4], Bspl
     // Span s with ext[s] ≤ a < b ≤ ext[s+1], ext[s] < ext[s+1].
     let s = (3..len - 4)
         .find(|&s| ext[s] <= a && b <= ext[s + 1] && ext[s] < ext[s + 1])
-        .expect("invariant: an interval inside the support lies in one span of the extended vector");
+        .expect(
+            "invariant: an interval inside the support lies in one span of the extended vector",
+        );
     let mut row = [0.0; 4];
     for (k, out) in row.iter_mut().enumerate() {
         // Blossom arguments (a,a,a), (a,a,b), (a,b,b), (b,b,b).
         let args: [f64; 3] = std::array::from_fn(|r| if r < 3 - k { a } else { b });
-        let mut d: [f64; 4] = std::array::from_fn(|i| if s - 3 + i == function { 1.0 } else { 0.0 });
+        let mut d: [f64; 4] =
+            std::array::from_fn(|i| if s - 3 + i == function { 1.0 } else { 0.0 });
         for r in 1..=3 {
             for i in (r..=3).rev() {
                 let j = s - 3 + i;
@@ -311,7 +313,11 @@ mod tests {
         let k = [0.0, 1.0, 2.0, 3.0, 4.0];
         assert_eq!(
             extraction_row(&k, 0.5, 1.5),
-            Err(BsplineError::KnotInside { knot: 1.0, a: 0.5, b: 1.5 })
+            Err(BsplineError::KnotInside {
+                knot: 1.0,
+                a: 0.5,
+                b: 1.5
+            })
         );
         assert!(matches!(
             extraction_row(&k, 1.0, 1.0),
