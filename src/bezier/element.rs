@@ -309,17 +309,28 @@ impl RationalBezier {
         Ok((out, faces))
     }
 
-    /// Homogeneous components after cancelling zero-weight faces (no positivity check).
+    /// Homogeneous components after cancelling the faces on which all four components (W and
+    /// W·x) vanish — a removable 0/0 (no positivity check). A face where W vanishes but W·x
+    /// does not is a pole, not a removable factor, and is left alone.
     pub fn cancelled_homogeneous(&self) -> ([Tensor; 4], CancelledFaces) {
         let mut h = self.homogeneous();
         let mut faces = [[false; 2]; 3];
         for (dir, dir_faces) in faces.iter_mut().enumerate() {
             for (side, end) in [End::Low, End::High].into_iter().enumerate() {
-                let scale = h[0].coeffs.iter().fold(0.0f64, |m, w| m.max(w.abs()));
-                if h[0].degrees[dir] == 0 || scale == 0.0 {
+                if h[0].degrees[dir] == 0 {
                     continue;
                 }
-                if h[0].face_max_abs(dir, end) <= ZERO_FACE_TOLERANCE * scale {
+                let removable = h.iter().enumerate().all(|(c, t)| {
+                    let scale = t.coeffs.iter().fold(0.0f64, |m, w| m.max(w.abs()));
+                    let face = t.face_max_abs(dir, end);
+                    // The weight must be non-zero somewhere; a coordinate may vanish entirely.
+                    if c == 0 {
+                        scale > 0.0 && face <= ZERO_FACE_TOLERANCE * scale
+                    } else {
+                        face <= ZERO_FACE_TOLERANCE * scale
+                    }
+                });
+                if removable {
                     h = h.map(|t| t.cancel_factor(dir, end));
                     dir_faces[side] = true;
                 }
@@ -344,6 +355,23 @@ mod tests {
             }
         }
         RationalBezier::from_points([3, 3, 3], &points, &[1.0; 64]).expect("valid lattice")
+    }
+
+    #[test]
+    fn a_pole_is_not_cancelled() {
+        // W vanishes on the face s0 = 1 but W·x does not: not a removable factor.
+        let mut e = unit_cube();
+        for k in 0..4 {
+            for j in 0..4 {
+                e.weights[3 + 4 * j + 16 * k] = 0.0;
+            }
+        }
+        let (_, faces) = e.cancelled_homogeneous();
+        assert_eq!(faces, [[false; 2]; 3]);
+        assert!(matches!(
+            e.cancel_zero_faces(),
+            Err(BezierError::NonPositiveWeight { weight, .. }) if weight == 0.0
+        ));
     }
 
     #[test]

@@ -250,6 +250,18 @@ pub struct Certificate {
 
 /// Certifies det J > 0 on the whole element, subdividing inconclusive boxes at ½ in all three
 /// directions up to `max_depth` levels.
+///
+/// ```
+/// use glam::DVec3;
+/// use tsolid::bezier::{jacobian, CertificateClass, RationalBezier};
+/// // The identity map of the unit cube: det J ≡ 1.
+/// let points: Vec<DVec3> = (0..64)
+///     .map(|j| DVec3::new((j % 4) as f64, ((j / 4) % 4) as f64, (j / 16) as f64) / 3.0)
+///     .collect();
+/// let cube = RationalBezier::from_points([3, 3, 3], &points, &[1.0; 64])?;
+/// assert_eq!(jacobian::certify(&cube, 3).class, CertificateClass::CertifiedPositive);
+/// # Ok::<(), tsolid::bezier::BezierError>(())
+/// ```
 pub fn certify(element: &RationalBezier, max_depth: u32) -> Certificate {
     certify_numerator(det_numerator(element), max_depth)
 }

@@ -169,3 +169,63 @@ pub fn write_bezier_vtu(
         source,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::DVec3;
+
+    fn cube(offset: f64) -> RationalBezier {
+        let points: Vec<DVec3> = (0..64)
+            .map(|j| {
+                DVec3::new(
+                    (j % 4) as f64 / 3.0 + offset,
+                    ((j / 4) % 4) as f64 / 3.0,
+                    (j / 16) as f64 / 3.0,
+                )
+            })
+            .collect();
+        RationalBezier::from_points([3, 3, 3], &points, &[1.0; 64]).expect("valid lattice")
+    }
+
+    fn data() -> BezierCellData {
+        BezierCellData {
+            scaled_jacobian_min: 1.0,
+            certificate: CertificateClass::CertifiedPositive,
+            parent_element: 0,
+            irregular_zone: false,
+        }
+    }
+
+    #[test]
+    fn bit_identical_points_are_shared_between_cells() {
+        let grid = bezier_grid(&[cube(0.0), cube(1.0)], &[data(), data()]).expect("valid");
+        assert_eq!(grid.n_cells(), 2);
+        assert_eq!(grid.points.len(), 64 + 48);
+        assert_eq!(grid.types, vec![VTK_BEZIER_HEXAHEDRON; 2]);
+        assert_eq!(grid.connectivity[1], grid.connectivity[64]); // corner (3,0,0) = (0,0,0) of the next
+        let xml = grid.to_xml();
+        assert!(xml.contains("<PointData RationalWeights=\"RationalWeights\">"));
+        assert!(xml.contains("<CellData HigherOrderDegrees=\"HigherOrderDegrees\">"));
+    }
+
+    #[test]
+    fn mismatched_counts_and_poles_are_errors() {
+        assert!(matches!(
+            bezier_grid(&[cube(0.0)], &[]),
+            Err(VtkError::CountMismatch {
+                elements: 1,
+                cell_data: 0
+            })
+        ));
+        let mut pole = cube(0.0);
+        pole.weights[0] = 0.0;
+        assert!(matches!(
+            bezier_grid(&[pole], &[data()]),
+            Err(VtkError::Cell {
+                cell: 0,
+                source: BezierError::NonPositiveWeight { index: 0, .. }
+            })
+        ));
+    }
+}

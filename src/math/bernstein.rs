@@ -26,6 +26,12 @@ pub fn binomial(n: usize, k: usize) -> f64 {
 }
 
 /// Values of all degree-n Bernstein polynomials at s, written to `out[0..=n]`.
+///
+/// ```
+/// let mut b = [0.0; 4];
+/// tsolid::math::bernstein::basis(3, 0.5, &mut b);
+/// assert_eq!(b, [0.125, 0.375, 0.375, 0.125]);
+/// ```
 pub fn basis(n: usize, s: f64, out: &mut [f64]) {
     assert!(out.len() > n, "invariant: output holds n+1 values");
     out[0] = 1.0;
@@ -54,8 +60,13 @@ pub fn cubic_with_derivative(s: f64) -> ([f64; 4], [f64; 4]) {
     (v, d)
 }
 
-/// Values and first derivatives of all degree-n Bernstein polynomials at s (`n ≥ 0`).
+/// Values and first derivatives of all degree-n Bernstein polynomials at s
+/// (`n ≤ MAX_TABLE_DEGREE`).
 pub fn basis_with_derivative(n: usize, s: f64, value: &mut [f64], derivative: &mut [f64]) {
+    assert!(
+        n <= MAX_TABLE_DEGREE,
+        "invariant: degree {n} ≤ {MAX_TABLE_DEGREE}"
+    );
     basis(n, s, value);
     if n == 0 {
         derivative[0] = 0.0;
@@ -91,6 +102,14 @@ pub fn derivative(c: &[f64]) -> Vec<f64> {
 
 /// Coefficients of the product of two 1-D polynomials (degrees m, n → m+n):
 /// c_k = Σ_{i+j=k} C(m,i) C(n,j) / C(m+n,k) · a_i b_j.
+///
+/// ```
+/// use tsolid::math::bernstein::{eval, product};
+/// // (1−s)·s = ½·B²₁(s)
+/// assert_eq!(product(&[1.0, 0.0], &[0.0, 1.0]), vec![0.0, 0.5, 0.0]);
+/// let (a, b) = ([1.0, -2.0, 3.0], [0.5, 4.0]);
+/// assert!((eval(&product(&a, &b), 0.3) - eval(&a, 0.3) * eval(&b, 0.3)).abs() < 1e-15);
+/// ```
 pub fn product(a: &[f64], b: &[f64]) -> Vec<f64> {
     let (m, n) = (a.len() - 1, b.len() - 1);
     let mut c = vec![0.0; m + n + 1];
@@ -196,9 +215,14 @@ impl Tensor {
         ijk[0] * s[0] + ijk[1] * s[1] + ijk[2] * s[2]
     }
 
-    /// Value at s ∈ [0,1]^3.
+    /// Value at s ∈ [0,1]^3 (every degree ≤ [`MAX_TABLE_DEGREE`]).
     pub fn eval(&self, s: [f64; 3]) -> f64 {
         let [p0, p1, p2] = self.degrees;
+        assert!(
+            self.degrees.iter().all(|&p| p <= MAX_TABLE_DEGREE),
+            "invariant: degrees {:?} ≤ {MAX_TABLE_DEGREE}",
+            self.degrees
+        );
         let mut b0 = [0.0; MAX_TABLE_DEGREE + 1];
         let mut b1 = [0.0; MAX_TABLE_DEGREE + 1];
         let mut b2 = [0.0; MAX_TABLE_DEGREE + 1];

@@ -116,6 +116,17 @@ pub fn eval(knots: &[f64; 5], t: f64, side: Side) -> [f64; 3] {
 /// The four Bernstein coefficients d of the cubic B-spline N[knots] on [a,b]:
 /// N(t) = Σ_k d_k B³_k((t−a)/(b−a)) for t ∈ [a,b]. [a,b] must not contain a knot strictly
 /// inside; outside the support the row is zero.
+///
+/// ```
+/// use tsolid::math::bspline::extraction_row;
+/// // The uniform cubic B-spline on its second span.
+/// let d = extraction_row(&[0.0, 1.0, 2.0, 3.0, 4.0], 1.0, 2.0)?;
+/// let expected = [1.0 / 6.0, 1.0 / 3.0, 2.0 / 3.0, 2.0 / 3.0];
+/// assert!(d.iter().zip(expected).all(|(x, y)| (x - y).abs() < 1e-15));
+/// // A boundary node under the zero-interval convention vanishes at the boundary.
+/// assert_eq!(extraction_row(&[0.5, 0.75, 1.0, 1.0, 1.0], 0.75, 1.0)?[3], 0.0);
+/// # Ok::<(), tsolid::math::bspline::BsplineError>(())
+/// ```
 pub fn extraction_row(knots: &[f64; 5], a: f64, b: f64) -> Result<[f64; 4], BsplineError> {
     check_knots(knots)?;
     if a >= b || !a.is_finite() || !b.is_finite() {
