@@ -9,7 +9,7 @@ use glam::{DMat3, DVec3};
 use proptest::prelude::*;
 use tsolid::bezier::jacobian::{self, CertificateClass};
 use tsolid::bezier::vtk::{self, BezierCellData};
-use tsolid::bezier::{element, tensor_row, RationalBezier};
+use tsolid::bezier::{self, element, tensor_row, RationalBezier};
 use tsolid::io::iga::{self, IgaElement, IgaSet, IgaVolume, SetKind};
 use tsolid::math::bspline::{self, Side};
 
@@ -143,15 +143,15 @@ fn grid_elements(solid: &TensorSolid) -> Vec<GridElement> {
                                 std::array::from_fn(|k| o[d].c[abc[d] * 4 + k])
                             });
                             borden.extend(tensor_row(&rows[0], &rows[1], &rows[2]));
-                            let local: [[f64; 4]; 3] = std::array::from_fn(|d| {
-                                bspline::extraction_row(
-                                    &solid.local(d, f[d]),
-                                    o[d].interval[0],
-                                    o[d].interval[1],
-                                )
-                                .expect("span of the knot vector")
-                            });
-                            row_wise.extend(tensor_row(&local[0], &local[1], &local[2]));
+                            let knots: [[f64; 5]; 3] =
+                                std::array::from_fn(|d| solid.local(d, f[d]));
+                            let lo = DVec3::new(ox.interval[0], oy.interval[0], oz.interval[0]);
+                            let hi = DVec3::new(ox.interval[1], oy.interval[1], oz.interval[1]);
+                            assert!(bezier::support_meets_box(&knots, lo, hi));
+                            row_wise.extend(
+                                bezier::function_row(&knots, lo, hi)
+                                    .expect("span of the knot vector"),
+                            );
                         }
                     }
                 }

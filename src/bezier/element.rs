@@ -8,6 +8,7 @@
 use glam::{DMat3, DVec3};
 
 use crate::math::bernstein::{self, End, Tensor};
+use crate::math::bspline;
 
 /// Number of Bernstein functions of a tricubic element (columns of M^e).
 pub const N_TRICUBIC: usize = 64;
@@ -95,6 +96,28 @@ pub fn tensor_row(xi: &[f64; 4], eta: &[f64; 4], zeta: &[f64; 4]) -> [f64; N_TRI
         }
     }
     row
+}
+
+/// Whether the open support of a function with local knot vectors `knots` (ξ, η, ζ) meets the
+/// open box (lo, hi): the row-selection rule of docs/tspline-theory.md §5.4.
+pub fn support_meets_box(knots: &[[f64; 5]; 3], lo: DVec3, hi: DVec3) -> bool {
+    (0..3).all(|d| knots[d][0] < hi[d] && lo[d] < knots[d][4])
+}
+
+/// The row of M^b of one function on the Bézier box [lo, hi] (which no knot plane of the
+/// function crosses): the Kronecker product of its three 1-D extraction rows
+/// ([`bspline::extraction_row`]), ξ fastest.
+pub fn function_row(
+    knots: &[[f64; 5]; 3],
+    lo: DVec3,
+    hi: DVec3,
+) -> Result<[f64; N_TRICUBIC], bspline::BsplineError> {
+    let rows = [
+        bspline::extraction_row(&knots[0], lo.x, hi.x)?,
+        bspline::extraction_row(&knots[1], lo.y, hi.y)?,
+        bspline::extraction_row(&knots[2], lo.z, hi.z)?,
+    ];
+    Ok(tensor_row(&rows[0], &rows[1], &rows[2]))
 }
 
 /// The extracted (polynomial) basis B_t = M·B_b at s ∈ [0,1]^3: one value per row of `m`.
@@ -355,6 +378,25 @@ mod tests {
             }
         }
         RationalBezier::from_points([3, 3, 3], &points, &[1.0; 64]).expect("valid lattice")
+    }
+
+    #[test]
+    fn function_rows_select_by_open_support() {
+        let uniform = [0.0, 1.0, 2.0, 3.0, 4.0];
+        let knots = [uniform; 3];
+        let (lo, hi) = (DVec3::splat(1.0), DVec3::splat(2.0));
+        assert!(support_meets_box(&knots, lo, hi));
+        // A box that only touches the support's end is not covered.
+        assert!(!support_meets_box(
+            &knots,
+            DVec3::new(4.0, 1.0, 1.0),
+            DVec3::new(5.0, 2.0, 2.0)
+        ));
+        let row = function_row(&knots, lo, hi).expect("one span");
+        // Σ_j M[j] = (Σ_k d_k)^3 = (11/6)^3 with d = (1/6, 1/3, 2/3, 2/3).
+        let sum: f64 = row.iter().sum();
+        assert!((sum - (11.0f64 / 6.0).powi(3)).abs() < 1e-13);
+        assert!(function_row(&knots, DVec3::splat(0.5), DVec3::splat(1.5)).is_err());
     }
 
     #[test]

@@ -10,7 +10,7 @@ pub mod jacobian;
 pub mod vtk;
 pub mod vtk_order;
 
-pub use element::{tensor_row, BezierError, RationalBezier};
+pub use element::{function_row, support_meets_box, tensor_row, BezierError, RationalBezier};
 pub use jacobian::{Certificate, CertificateClass, ElementQuality};
 
 /// One extracted Bézier element with its quality.
