@@ -266,16 +266,22 @@ pub fn certify(element: &RationalBezier, max_depth: u32) -> Certificate {
     certify_numerator(det_numerator(element), max_depth)
 }
 
+/// Relative round-off margin of the certificate: a box is positive when every coefficient
+/// exceeds `CERTIFICATE_MARGIN · max|c|` of the element's numerator, and inverted when a corner
+/// value is below `−CERTIFICATE_MARGIN · max|c|` (so an exact zero is never taken as a proof).
+pub const CERTIFICATE_MARGIN: f64 = 1e-12;
+
 /// [`certify`] for a numerator that is already computed.
 pub fn certify_numerator(numerator: Tensor, max_depth: u32) -> Certificate {
     let min_coefficient = numerator.min_coeff();
+    let margin = CERTIFICATE_MARGIN * numerator.coeffs.iter().fold(0.0f64, |m, c| m.max(c.abs()));
     let mut stats = Certificate {
         class: CertificateClass::CertifiedPositive,
         min_coefficient,
         depth: 0,
         boxes: 0,
     };
-    stats.class = classify_box(numerator, 0, max_depth, &mut stats);
+    stats.class = classify_box(numerator, 0, max_depth, margin, &mut stats);
     stats
 }
 
@@ -283,14 +289,15 @@ fn classify_box(
     t: Tensor,
     depth: u32,
     max_depth: u32,
+    margin: f64,
     stats: &mut Certificate,
 ) -> CertificateClass {
     stats.boxes += 1;
     stats.depth = stats.depth.max(depth);
-    if t.corners().iter().any(|&c| c < 0.0) {
+    if t.corners().iter().any(|&c| c < -margin) {
         return CertificateClass::ProvenInverted;
     }
-    if t.min_coeff() > 0.0 {
+    if t.min_coeff() > margin {
         return CertificateClass::CertifiedPositive;
     }
     if depth >= max_depth {
@@ -303,7 +310,7 @@ fn classify_box(
         for half_y in [y0, y1] {
             let (z0, z1) = half_y.subdivide(2);
             for child in [z0, z1] {
-                match classify_box(child, depth + 1, max_depth, stats) {
+                match classify_box(child, depth + 1, max_depth, margin, stats) {
                     CertificateClass::ProvenInverted => return CertificateClass::ProvenInverted,
                     CertificateClass::NotCertified => result = CertificateClass::NotCertified,
                     CertificateClass::CertifiedPositive => {}
@@ -437,6 +444,14 @@ mod tests {
         let cert = certify(&e, 3);
         assert_eq!(cert.class, CertificateClass::CertifiedPositive);
         assert_eq!(cert.boxes, 1);
+    }
+
+    #[test]
+    fn a_degenerate_corner_is_not_a_proof_of_inversion() {
+        // x = s₀·(something), collapsing the face s₀ = 0 to an edge: det J = 0 there exactly.
+        let e = lattice(|x, y, z| DVec3::new(x, x * y, z));
+        let c = certify(&e, 2);
+        assert_eq!(c.class, CertificateClass::NotCertified);
     }
 
     #[test]
