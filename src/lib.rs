@@ -34,6 +34,7 @@
 pub struct ReadmeDoctests;
 
 pub mod access;
+pub mod bezier;
 pub mod components;
 pub mod config;
 pub mod engine;

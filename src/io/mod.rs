@@ -10,6 +10,7 @@
 //! what was expected; no input makes a reader panic. Face indices past the vertex list are a
 //! read error here ([`ReadError::IndexOutOfRange`]), with the line or byte offset.
 
+pub mod iga;
 mod obj;
 mod off;
 mod ply;
