@@ -52,6 +52,14 @@ struct BuildArgs {
     /// Worker threads (default: all cores).
     #[arg(long)]
     threads: Option<usize>,
+    /// Surface tolerance ε of the octree refinement, relative to the bounding-box diagonal
+    /// (config `refine.eps`).
+    #[arg(long)]
+    eps: Option<f64>,
+    /// Deepest octree level (config `refine.max_level`): a coarser T-mesh of the same
+    /// construction.
+    #[arg(long)]
+    max_level: Option<u8>,
     /// Print the per-stage profile table.
     #[arg(long)]
     profile: bool,
@@ -106,6 +114,12 @@ fn build(args: &BuildArgs) -> anyhow::Result<()> {
     if args.allow_self_intersections {
         config.mesh.self_intersections = tsolid::config::SelfIntersectionPolicy::Warn;
     }
+    if let Some(eps) = args.eps {
+        config.refine.eps = eps;
+    }
+    if let Some(level) = args.max_level {
+        config.refine.max_level = level;
+    }
     for assignment in &args.set {
         let (key, value) = assignment.split_once('=').ok_or_else(|| {
             Error::Config(tsolid::ConfigError::UnknownKey {
@@ -150,10 +164,18 @@ fn build(args: &BuildArgs) -> anyhow::Result<()> {
     let report = report::build(&engine, &info);
     let text = serde_json::to_string_pretty(&report).context("cannot serialise the report")?;
     let report_path = args.out.join("report.json");
-    tsolid::io::write_atomic(&report_path, text.as_bytes()).map_err(|source| Error::Write {
-        path: report_path.clone(),
-        source,
-    })?;
+    let mut outputs: Vec<(PathBuf, Vec<u8>)> = Vec::new();
+    if engine.resources().octree_index.is_some() {
+        let grid = tsolid::io::tmesh::tmesh_grid(engine.world());
+        outputs.push((args.out.join("tmesh.vtu"), grid.to_xml().into_bytes()));
+    }
+    outputs.push((report_path.clone(), text.into_bytes()));
+    for (path, bytes) in &outputs {
+        tsolid::io::write_atomic(path, bytes).map_err(|source| Error::Write {
+            path: path.clone(),
+            source,
+        })?;
+    }
     if !args.quiet {
         for (stage, d) in engine.diagnostics() {
             println!("  note ({stage}): {d}");
@@ -164,7 +186,9 @@ fn build(args: &BuildArgs) -> anyhow::Result<()> {
                 stats.area, stats.volume, stats.edge_length[0], stats.edge_length[1], stats.min_quality
             );
         }
-        println!("wrote {}", report_path.display());
+        for (path, _) in &outputs {
+            println!("wrote {}", path.display());
+        }
     }
     if args.profile {
         println!("{}", engine.profile());
