@@ -24,6 +24,14 @@ bitflags! {
         const SURFACE_STATS = 1 << 1;
         /// Resource `surface_map`: ∂[0,1]³ → input surface. // => subdivide_octree and later
         const SURFACE_MAP = 1 << 2;
+        /// Resource `Corners`: input vertices of the 8 cube corners. // => trace_cube_edges
+        const CORNERS = 1 << 3;
+        /// Resource `CubeEdgePaths`: the 12 curves on the working mesh. // => partition_patches
+        const CUBE_EDGE_PATHS = 1 << 4;
+        /// Resource `Patches`: the 6 disk patches. // => map_patches
+        const PATCHES = 1 << 5;
+        /// Resource `PatchMap`: the harmonic map and its report. // => report, outputs
+        const PATCH_MAP = 1 << 6;
     }
 }
 
@@ -248,6 +256,10 @@ pub fn fingerprint(world: &World, res: &Resources, bit: Data) -> u64 {
         b if b == Data::SURFACE_MAP => {
             h.u64(res.surface_map.as_ref().map_or(0, |m| m.fingerprint()))
         }
+        b if b == Data::CORNERS => res.corners.fingerprint(&mut h),
+        b if b == Data::CUBE_EDGE_PATHS => res.cube_edge_paths.fingerprint(&mut h),
+        b if b == Data::PATCHES => res.patches.fingerprint(&mut h),
+        b if b == Data::PATCH_MAP => res.patch_map.fingerprint(&mut h),
         _ => h.u64(u64::MAX),
     }
     h.finish()

@@ -13,6 +13,12 @@ pub struct Config {
     /// Input screening (`screen_mesh`).
     #[serde(default = "MeshConfig::paper_defaults")]
     pub mesh: MeshConfig,
+    /// Corner selection (`select_corners`).
+    #[serde(default = "CornersConfig::paper_defaults")]
+    pub corners: CornersConfig,
+    /// Curve tracing (`trace_cube_edges`).
+    #[serde(default = "CurvesConfig::paper_defaults")]
+    pub curves: CurvesConfig,
 }
 
 impl Config {
@@ -20,12 +26,16 @@ impl Config {
     pub fn paper_defaults() -> Self {
         Config {
             mesh: MeshConfig::paper_defaults(),
+            corners: CornersConfig::paper_defaults(),
+            curves: CurvesConfig::paper_defaults(),
         }
     }
 
     /// Checks every parameter; the error names the first offending one.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        self.mesh.validate()
+        self.mesh.validate()?;
+        self.corners.validate()?;
+        self.curves.validate()
     }
 
     /// Sets `section.key` to `value` (parsed as JSON, or taken as a string when it does not
@@ -82,6 +92,67 @@ impl MeshConfig {
 
     fn validate(&self) -> Result<(), ConfigError> {
         Ok(())
+    }
+}
+
+/// Section `corners`: the cube-corner vertices (`select_corners`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CornersConfig {
+    /// Input-vertex indices of C0..C7 (`math::cube::CORNERS` order, the CLI's
+    /// `--corners i0,..,i7`); default `None`: automatic selection (see `mapping::corners`).
+    /// Range is checked against the mesh when the stage runs.
+    pub corners: Option<[u32; 8]>,
+}
+
+impl CornersConfig {
+    /// Defaults (see the field docs).
+    pub fn paper_defaults() -> Self {
+        CornersConfig { corners: None }
+    }
+
+    fn validate(&self) -> Result<(), ConfigError> {
+        if let Some(c) = self.corners {
+            for j in 0..8 {
+                for i in 0..j {
+                    if c[i] == c[j] {
+                        return Err(ConfigError::BadCorners {
+                            reason: format!("vertex {} is given to both C{i} and C{j}", c[i]),
+                        });
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Section `curves`: tracing the 12 cube-edge curves (`trace_cube_edges`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CurvesConfig {
+    /// Rounds of local refinement (midpoint splits of the edges touching traced curves) before
+    /// giving up on a blocked curve. Default 8: each round at least halves the spacing next to
+    /// the curves; no test mesh needs more than 2.
+    pub max_refinement_rounds: u32,
+}
+
+impl CurvesConfig {
+    /// Defaults (see the field docs).
+    pub fn paper_defaults() -> Self {
+        CurvesConfig {
+            max_refinement_rounds: 8,
+        }
+    }
+
+    fn validate(&self) -> Result<(), ConfigError> {
+        check_range(
+            "curves.max_refinement_rounds",
+            f64::from(self.max_refinement_rounds),
+            0.0,
+            32.0,
+            "an integer in [0, 32]",
+        )
     }
 }
 

@@ -75,6 +75,9 @@ pub enum StageError {
         /// How many.
         n_entities: u64,
     },
+    /// The parametric mapping (§3.1) failed.
+    #[error(transparent)]
+    Mapping(#[from] crate::mapping::MappingError),
 }
 
 impl StageError {

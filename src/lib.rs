@@ -34,6 +34,7 @@ pub mod config;
 pub mod engine;
 pub mod error;
 pub mod io;
+pub mod mapping;
 pub mod math;
 pub mod mesh;
 pub mod par;

@@ -31,6 +31,14 @@ macro_rules! stage_ids {
 stage_ids! {
     /// Surface statistics and the self-intersection screen of the input mesh.
     ScreenMesh => "screen_mesh",
+    /// The 8 corner vertices of the cube (paper §3.1).
+    SelectCorners => "select_corners",
+    /// The 12 non-crossing shortest curves between the corners (§3.1).
+    TraceCubeEdges => "trace_cube_edges",
+    /// The 6 disk patches cut out by the curves (§3.1).
+    PartitionPatches => "partition_patches",
+    /// The harmonic map of each patch onto its cube face, and the inverse map (§3.1).
+    MapPatches => "map_patches",
 }
 
 impl StageId {

@@ -4,12 +4,22 @@
 //! stage file starts with a `//!` header naming the paper section, what it reads and writes,
 //! the invariants it establishes and its cost.
 
+pub mod map_patches;
+pub mod partition_patches;
 pub mod screen_mesh;
+pub mod select_corners;
+pub mod trace_cube_edges;
 
 use crate::stage::{StageDesc, StageId};
 
 /// Every stage, in the order the engine runs them (a topological order of reads/writes).
-pub static STAGES: &[StageDesc] = &[screen_mesh::DESC];
+pub static STAGES: &[StageDesc] = &[
+    screen_mesh::DESC,
+    select_corners::DESC,
+    trace_cube_edges::DESC,
+    partition_patches::DESC,
+    map_patches::DESC,
+];
 
 /// The descriptor of `stage`.
 pub fn desc(stage: StageId) -> &'static StageDesc {

@@ -3,9 +3,13 @@
 //! One plain struct with typed fields (not a type map); each field names the stage that writes
 //! it and its [`crate::Data`] bit.
 
+mod patch_map;
 mod surface_map;
 mod surface_stats;
 
+pub use patch_map::{
+    Corners, CubeEdgePaths, CurveParams, FacePatch, MappingReport, PatchMap, PatchReport, Patches,
+};
 pub use surface_map::{CubeSurfaceMap, SurfaceSample};
 pub use surface_stats::SurfaceStats;
 
@@ -22,6 +26,14 @@ pub struct Resources {
     pub surface_stats: Option<SurfaceStats>,
     /// [`crate::Data::SURFACE_MAP`]: written by `map_patches` (or by an embedder).
     pub surface_map: Option<Arc<dyn CubeSurfaceMap>>,
+    /// [`crate::Data::CORNERS`]: written by `select_corners`.
+    pub corners: Option<Corners>,
+    /// [`crate::Data::CUBE_EDGE_PATHS`]: written by `trace_cube_edges`.
+    pub cube_edge_paths: Option<CubeEdgePaths>,
+    /// [`crate::Data::PATCHES`]: written by `partition_patches`.
+    pub patches: Option<Patches>,
+    /// [`crate::Data::PATCH_MAP`]: written by `map_patches` (the same map as `surface_map`).
+    pub patch_map: Option<Arc<PatchMap>>,
 }
 
 impl Resources {
@@ -31,6 +43,10 @@ impl Resources {
             input_mesh,
             surface_stats: None,
             surface_map: None,
+            corners: None,
+            cube_edge_paths: None,
+            patches: None,
+            patch_map: None,
         }
     }
 }
