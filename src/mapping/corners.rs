@@ -1,13 +1,16 @@
 //! Selection and validation of the 8 corner vertices V0..V7 (for cube corners C0..C7).
 //!
 //! **Automatic rule.** Take the principal axes e1, e2, e3 of the vertex cloud (eigenvectors of
-//! its covariance, largest variance first, each oriented so that the farthest vertex along it
-//! is on its positive side, e3 = e1 × e2 so the frame is right-handed). Cube corner Ci at
-//! (x, y, z) ∈ {0,1}³ gets the diagonal direction d = (2x−1)e1 + (2y−1)e2 + (2z−1)e3 and the
-//! vertex maximising ⟨p − centroid, d⟩ / |d| measured in the frame scaled to unit variance per
-//! axis (so that a long thin shape still spreads its corners over both ends and both sides).
-//! Ties and repeats go to the next best vertex not yet taken, in corner order. A right-handed
-//! frame makes the corners' cyclic order match the outward orientation of the mesh.
+//! its covariance, largest variance first, e1 and e2 oriented so that the farthest vertex along
+//! each is on its positive side, e3 = e1 × e2 so the frame is right-handed) and the bounding
+//! box of the vertices in that frame. Cube corner Ci at (x, y, z) ∈ {0,1}³ gets the box corner
+//! on the sides (2x−1, 2y−1, 2z−1) and the vertex nearest to it (Euclidean). Compared with
+//! "farthest along the diagonal", this keeps protrusions across a long shape (a sword's
+//! guard) from pulling all 8 corners to one place: on an elongated shape the 4 corners of
+//! each end go to that end, so the 4 side patches are strips along the shape and no patch is
+//! a long tube (which a harmonic map would compress exponentially). Repeats go to the next
+//! nearest vertex not yet taken, in corner order. A right-handed frame makes the corners'
+//! cyclic order match the outward orientation of the mesh.
 
 use glam::{DMat3, DVec3};
 
@@ -96,6 +99,7 @@ pub fn select_automatic(positions: &[DVec3]) -> Result<[u32; 8], MappingError> {
     }
     cov *= 1.0 / n as f64;
     let (values, mut axes) = symmetric_eigen(cov);
+    // Only the axes matter; the variances order them.
     for axis in axes.iter_mut().take(2) {
         // Orient towards the farthest vertex (deterministic sign).
         let (lo, hi) = positions.iter().fold((0.0f64, 0.0f64), |(lo, hi), &p| {
@@ -107,30 +111,28 @@ pub fn select_automatic(positions: &[DVec3]) -> Result<[u32; 8], MappingError> {
         }
     }
     axes[2] = axes[0].cross(axes[1]).normalize();
-    let scale = values.map(|l| 1.0 / l.max(1e-300).sqrt());
+    let _ = values;
     let local: Vec<DVec3> = positions
         .iter()
         .map(|&p| {
             let d = p - centroid;
-            DVec3::new(
-                d.dot(axes[0]) * scale[0],
-                d.dot(axes[1]) * scale[1],
-                d.dot(axes[2]) * scale[2],
-            )
+            DVec3::new(d.dot(axes[0]), d.dot(axes[1]), d.dot(axes[2]))
         })
         .collect();
+    let lo = local.iter().fold(DVec3::INFINITY, |a, &b| a.min(b));
+    let hi = local.iter().fold(DVec3::NEG_INFINITY, |a, &b| a.max(b));
     let mut chosen = [u32::MAX; 8];
     for (i, c) in CORNERS.iter().enumerate() {
-        let d = DVec3::new(
-            2.0 * f64::from(c[0]) - 1.0,
-            2.0 * f64::from(c[1]) - 1.0,
-            2.0 * f64::from(c[2]) - 1.0,
+        let target = DVec3::new(
+            if c[0] == 1 { hi.x } else { lo.x },
+            if c[1] == 1 { hi.y } else { lo.y },
+            if c[2] == 1 { hi.z } else { lo.z },
         );
-        let mut best = (f64::NEG_INFINITY, u32::MAX);
+        let mut best = (f64::INFINITY, u32::MAX);
         for (v, q) in local.iter().enumerate() {
-            let s = q.dot(d);
-            if s > best.0 && !chosen[..i].contains(&(v as u32)) {
-                best = (s, v as u32);
+            let d = (*q - target).length_squared();
+            if d < best.0 && !chosen[..i].contains(&(v as u32)) {
+                best = (d, v as u32);
             }
         }
         if best.1 == u32::MAX {

@@ -128,7 +128,8 @@ fn graph(mesh: &WorkingMesh) -> Graph {
 }
 
 /// The ring neighbours of corner vertex `c` (cube corner `ci`) through which the curve of
-/// cube edge `edge` may leave it, given the curves traced so far.
+/// cube edge `edge` may leave it, given the curves traced so far, and the chain of ring
+/// vertices bounding that sector (its wedge triangles are consecutive pairs with `c`).
 fn sector(
     mesh: &WorkingMesh,
     rotation: &[[u8; 3]; 8],
@@ -136,7 +137,7 @@ fn sector(
     ci: u8,
     c: u32,
     edge: usize,
-) -> Vec<u32> {
+) -> (Vec<u32>, Vec<u32>) {
     let ring = mesh.ring(c);
     let [p, q] = EDGES[edge];
     let other = if p == ci { q } else { p };
@@ -167,14 +168,21 @@ fn sector(
                 .expect("invariant: a curve leaves its corner along a ring edge");
             let n = ring.len();
             let mut out = Vec::new();
+            let mut chain = vec![ring[iy]];
             let mut i = (iy + 1) % n;
             while i != ix {
                 out.push(ring[i]);
+                chain.push(ring[i]);
                 i = (i + 1) % n;
             }
-            out
+            chain.push(ring[ix]);
+            (out, chain)
         }
-        _ => ring,
+        _ => {
+            let mut chain = ring.clone();
+            chain.push(ring[0]);
+            (ring, chain)
+        }
     }
 }
 
@@ -205,8 +213,8 @@ pub fn trace(
             }
             let [ca, cb] = EDGES[k];
             let (a, b) = (corners[ca as usize], corners[cb as usize]);
-            let allowed_a = sector(&mesh, &rotation, &curves, ca, a, k);
-            let allowed_b = sector(&mesh, &rotation, &curves, cb, b, k);
+            let (allowed_a, wedge_a) = sector(&mesh, &rotation, &curves, ca, a, k);
+            let (allowed_b, wedge_b) = sector(&mesh, &rotation, &curves, cb, b, k);
             let csr = CsrGraph {
                 offsets: &g.offsets,
                 targets: &g.targets,
@@ -234,14 +242,31 @@ pub fn trace(
                     vertices: mesh.n_vertices(),
                 });
             }
-            // Refine: split every edge touching a traced curve or a corner.
             let topo = &mesh.topology;
-            let mut split: Vec<u32> = on_curve
-                .iter()
-                .enumerate()
-                .filter(|&(_, &on)| on)
-                .flat_map(|(v, _)| topo.neighbors_of(v as u32).1.iter().copied())
-                .collect();
+            let blocked = |allowed: &[u32], other: u32| {
+                !allowed.iter().any(|&w| w == other || !on_curve[w as usize])
+            };
+            let mut split: Vec<u32> = Vec::new();
+            // A corner sector without a free ring vertex: bisect the wedge triangles' outer
+            // edges only, which gives the corner a new free neighbour inside the sector.
+            for (allowed, wedge, other) in [(&allowed_a, &wedge_a, b), (&allowed_b, &wedge_b, a)] {
+                if blocked(allowed, other) {
+                    split.extend(
+                        wedge
+                            .windows(2)
+                            .filter_map(|w| topo.edge_between(w[0], w[1])),
+                    );
+                }
+            }
+            if split.is_empty() {
+                // Otherwise split every edge touching a traced curve or a corner.
+                split = on_curve
+                    .iter()
+                    .enumerate()
+                    .filter(|&(_, &on)| on)
+                    .flat_map(|(v, _)| topo.neighbors_of(v as u32).1.iter().copied())
+                    .collect();
+            }
             split.sort_unstable();
             split.dedup();
             let (refined, mid, _) = mesh.split_edges(input_triangles, &split);

@@ -188,18 +188,6 @@ impl PatchMap {
                 surface: mesh.positions[v],
             })
             .collect();
-        let third = 1.0 / 3.0;
-        for fp in &faces {
-            let s = &fp.solution;
-            for tri in &s.local_triangles {
-                let uv = tri.map(|v| s.uv[v as usize]);
-                let p = tri.map(|v| mesh.positions[s.vertices[v as usize] as usize]);
-                samples.push(SurfaceSample {
-                    cube: s.face.embed((uv[0] + uv[1] + uv[2]) * third),
-                    surface: (p[0] + p[1] + p[2]) * third,
-                });
-            }
-        }
         let mut h = Fingerprinter::new();
         mesh.fingerprint(&mut h);
         triangle_face.fingerprint(&mut h);
@@ -208,7 +196,7 @@ impl PatchMap {
             fp.solution.uv.fingerprint(&mut h);
         }
         let hash = h.finish();
-        PatchMap {
+        let mut map = PatchMap {
             mesh,
             triangle_face,
             cube,
@@ -217,9 +205,31 @@ impl PatchMap {
             faces,
             report,
             input_triangles,
-            samples,
+            samples: Vec::new(),
             hash,
+        };
+        // One sample inside each mapped triangle: its quantised uv centroid, evaluated by the
+        // map itself (so samples and map agree exactly).
+        let third = 1.0 / 3.0;
+        for fp in &map.faces {
+            let s = &fp.solution;
+            let centres: Vec<DVec2> = s
+                .local_triangles
+                .iter()
+                .map(|tri| {
+                    let c = tri.map(|v| s.uv[v as usize]);
+                    let m = (c[0] + c[1] + c[2]) * third;
+                    DVec2::new(crate::mapping::quantize(m.x), crate::mapping::quantize(m.y))
+                })
+                .collect();
+            let surface = map.surface_points_on_face(s.face, &centres);
+            samples.extend(centres.iter().zip(surface).map(|(&uv, surface)| SurfaceSample {
+                cube: s.face.embed(uv),
+                surface,
+            }));
         }
+        map.samples = samples;
+        map
     }
 
     /// The patch of `face`.
