@@ -96,10 +96,9 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
             0.5 * orient2d_fast(a, b, c)
         });
         if (mapped_area - 1.0).abs() > 1e-12 {
-            return Err(StageError::Mapping(MappingError::FlippedTriangles {
+            return Err(StageError::Mapping(MappingError::AreaMismatch {
                 face: s.face.index(),
-                flipped: 0,
-                with_cot: s.flips_cot,
+                area: mapped_area,
             }));
         }
         if s.weights == WeightKind::MeanValue {

@@ -12,9 +12,12 @@
 //! With the rotation system of the cube respected at every corner and the graph connected, the
 //! embedding on the genus-0 surface is that of the cube: the curves cut it into six disks
 //! bounded by their 4 curves in cube-face order (checked again by `patches`). When no route
-//! exists (a corner of low valence, two curves wanting the same vertex, a corridor one edge
-//! wide) every edge touching a traced curve is split at its midpoint (the surface does not
-//! move) and the curve is tried again, up to `max_rounds` rounds.
+//! exists the working mesh is refined without moving the surface and the curve is tried
+//! again, up to `max_rounds` rounds: where a corner's sector has no free ring vertex (a corner
+//! of low valence, two curves leaving it through adjacent edges) the outer edges of the
+//! sector's wedge triangles are bisected, which gives the corner a free neighbour inside the
+//! sector; otherwise (two curves wanting the same vertex, a corridor one edge wide) every edge
+//! touching a traced curve or a corner is split at its midpoint.
 
 use glam::DVec3;
 

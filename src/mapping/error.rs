@@ -82,6 +82,14 @@ pub enum MappingError {
         /// Flipped with cotangent weights.
         with_cot: usize,
     },
+    /// The mapped triangles of a patch do not tile its square (total area not 1).
+    #[error("patch {face}: mapped area {area} differs from 1 by more than 1e-12")]
+    AreaMismatch {
+        /// Patch (cube face index).
+        face: usize,
+        /// Total mapped area.
+        area: f64,
+    },
     /// A solve produced non-finite coordinates.
     #[error("patch {face}: {count} non-finite mapped coordinates")]
     NonFinite {

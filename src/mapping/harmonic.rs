@@ -112,19 +112,47 @@ pub fn solve_patch(
                 }
             }
         };
-        for tri in &local_triangles {
-            let p = tri.map(|v| pos[v as usize]);
-            match kind {
-                WeightKind::Cotangent => {
-                    let cots = weights::triangle_cots(p);
+        match kind {
+            WeightKind::Cotangent => {
+                // Sum Eq. (2) per edge first (one entry per edge, lower triangle only: the
+                // Cholesky reads only that side), in first-touch order.
+                let mut slot = vec![u32::MAX; mesh.topology.n_edges()];
+                let mut ends: Vec<([u32; 2], f64)> = Vec::with_capacity(local_triangles.len() * 2);
+                for (tri, &t) in local_triangles.iter().zip(&triangles) {
+                    let cots = weights::triangle_cots(tri.map(|v| pos[v as usize]));
+                    let edges = mesh.topology.triangle_edges[t as usize];
                     for k in 0..3 {
-                        let (i, j) = (tri[(k + 1) % 3], tri[(k + 2) % 3]);
-                        add(i, j, cots[k], &mut trip);
-                        add(j, i, cots[k], &mut trip);
+                        // Corner k is opposite the triangle's edge k+1 (corners k+1, k+2).
+                        let e = edges[(k + 1) % 3] as usize;
+                        if slot[e] == u32::MAX {
+                            slot[e] = ends.len() as u32;
+                            ends.push(([tri[(k + 1) % 3], tri[(k + 2) % 3]], 0.0));
+                        }
+                        ends[slot[e] as usize].1 += cots[k];
                     }
                 }
-                WeightKind::MeanValue => {
-                    let w = weights::triangle_mean_value(p);
+                let mut diag = vec![0.0f64; n_interior];
+                for &([i, j], w) in &ends {
+                    match (unknown(i), unknown(j)) {
+                        (Some(r), Some(c)) => {
+                            diag[r] += w;
+                            diag[c] += w;
+                            trip.push((r.max(c) as u32, r.min(c) as u32, -w));
+                        }
+                        (Some(r), None) | (None, Some(r)) => {
+                            let b = if unknown(i).is_some() { j } else { i };
+                            diag[r] += w;
+                            rhs[r][0] += w * uv[b as usize].x;
+                            rhs[r][1] += w * uv[b as usize].y;
+                        }
+                        (None, None) => {}
+                    }
+                }
+                trip.extend(diag.iter().enumerate().map(|(r, &d)| (r as u32, r as u32, d)));
+            }
+            WeightKind::MeanValue => {
+                for tri in &local_triangles {
+                    let w = weights::triangle_mean_value(tri.map(|v| pos[v as usize]));
                     for k in 0..3 {
                         add(tri[k], tri[(k + 1) % 3], w[k][0], &mut trip);
                         add(tri[k], tri[(k + 2) % 3], w[k][1], &mut trip);
