@@ -4,17 +4,25 @@
 //! stage file starts with a `//!` header naming the paper section, what it reads and writes,
 //! the invariants it establishes and its cost.
 
+pub mod map_patches;
 pub mod measure_error;
+pub mod partition_patches;
 pub mod project_boundary;
 pub mod relocate_interior;
 pub mod screen_mesh;
+pub mod select_corners;
 pub mod subdivide_octree;
+pub mod trace_cube_edges;
 
 use crate::stage::{StageDesc, StageId};
 
 /// Every stage, in the order the engine runs them (a topological order of reads/writes).
 pub static STAGES: &[StageDesc] = &[
     screen_mesh::DESC,
+    select_corners::DESC,
+    trace_cube_edges::DESC,
+    partition_patches::DESC,
+    map_patches::DESC,
     subdivide_octree::DESC,
     project_boundary::DESC,
     relocate_interior::DESC,
@@ -41,10 +49,7 @@ mod tests {
 
     #[test]
     fn every_read_is_written_by_an_earlier_stage_or_is_input() {
-        // SURFACE_MAP is written by `map_patches` (§3.1), which is not on this branch yet;
-        // until it is merged, treat it as input (embedders may also provide it). The lead
-        // removes it from here at the merge.
-        let mut available = Data::INPUT_MESH | Data::SURFACE_MAP;
+        let mut available = Data::INPUT_MESH;
         for desc in STAGES {
             assert!(
                 available.contains(desc.reads),
