@@ -18,7 +18,7 @@ use crate::systems;
 ///
 /// ```
 /// # use tsolid::{Config, Engine, InputMesh, StageId};
-/// # let mesh = tsolid::mesh::fixtures::octahedron();
+/// # let mesh = tsolid::mesh::fixtures::icosphere(1);
 /// let mut engine = Engine::new(mesh, Config::paper_defaults())?;
 /// engine.run()?;
 /// // Nothing changed: a stale run does nothing.

@@ -34,7 +34,8 @@ pub const DESC: StageDesc = StageDesc {
         .union(Data::CUBE_EDGE_PATHS)
         .union(Data::PATCHES),
     writes: Data::PATCH_MAP.union(Data::SURFACE_MAP),
-    summary: "harmonic map of each patch onto its cube face (mean-value where it folds), inverse map",
+    summary:
+        "harmonic map of each patch onto its cube face (mean-value where it folds), inverse map",
     config_changed: |_: &Config, _: &Config| false,
     run,
 };
@@ -82,7 +83,12 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
     }
     for fp in &faces {
         let s = &fp.solution;
-        for (i, &v) in s.vertices.iter().enumerate().skip(s.vertices.len() - s.n_interior) {
+        for (i, &v) in s
+            .vertices
+            .iter()
+            .enumerate()
+            .skip(s.vertices.len() - s.n_interior)
+        {
             cube[v as usize] = s.face.embed(s.uv[i]);
         }
     }

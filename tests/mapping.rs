@@ -50,9 +50,22 @@ fn mapped(name: &str, config: Config) -> Result<Engine, Error> {
     Ok(engine)
 }
 
-/// Every invariant of the acceptance list, on one mesh.
+/// Every invariant of the acceptance list, on one mesh file.
 fn check_mesh(name: &str) {
-    let engine = mapped(name, Config::paper_defaults()).unwrap_or_else(|e| panic!("{name}: {e}"));
+    check_input(name, load(name));
+}
+
+/// Every invariant of the acceptance list, on one mesh.
+fn check_input(name: &str, mesh: InputMesh) -> Engine {
+    let mut engine = Engine::new(mesh, Config::paper_defaults()).unwrap();
+    engine
+        .run_until(StageId::MapPatches)
+        .unwrap_or_else(|e| panic!("{name}: {e}"));
+    check_engine(name, &engine);
+    engine
+}
+
+fn check_engine(name: &str, engine: &Engine) {
     let res = engine.resources();
     let input = &res.input_mesh;
     let diag = input.diagonal();
@@ -66,15 +79,32 @@ fn check_mesh(name: &str) {
     let mut owner = vec![usize::MAX; map.mesh.n_vertices()];
     for (k, c) in map.curves.iter().enumerate() {
         let v = &c.vertices;
-        assert_eq!(v[0], corners[EDGES[k][0] as usize], "{name}: curve {k} start");
-        assert_eq!(*v.last().unwrap(), corners[EDGES[k][1] as usize], "{name}: curve {k} end");
+        assert_eq!(
+            v[0], corners[EDGES[k][0] as usize],
+            "{name}: curve {k} start"
+        );
+        assert_eq!(
+            *v.last().unwrap(),
+            corners[EDGES[k][1] as usize],
+            "{name}: curve {k} end"
+        );
         assert!(v.len() >= 2);
         for w in v.windows(2) {
-            assert!(topo.edge_between(w[0], w[1]).is_some(), "{name}: curve {k} jumps");
+            assert!(
+                topo.edge_between(w[0], w[1]).is_some(),
+                "{name}: curve {k} jumps"
+            );
         }
         for &x in &v[1..v.len() - 1] {
-            assert_eq!(owner[x as usize], usize::MAX, "{name}: curves meet at vertex {x}");
-            assert!(!corners.contains(&x), "{name}: curve {k} passes through a corner");
+            assert_eq!(
+                owner[x as usize],
+                usize::MAX,
+                "{name}: curves meet at vertex {x}"
+            );
+            assert!(
+                !corners.contains(&x),
+                "{name}: curve {k} passes through a corner"
+            );
             owner[x as usize] = k;
         }
         assert_eq!(c.params[0], 0.0);
@@ -93,20 +123,32 @@ fn check_mesh(name: &str) {
         let flipped = s
             .local_triangles
             .iter()
-            .filter(|t| orient2d(s.uv[t[0] as usize], s.uv[t[1] as usize], s.uv[t[2] as usize]) <= 0.0)
+            .filter(|t| {
+                orient2d(
+                    s.uv[t[0] as usize],
+                    s.uv[t[1] as usize],
+                    s.uv[t[2] as usize],
+                ) <= 0.0
+            })
             .count();
         assert_eq!(flipped, 0, "{name}: face {f}");
         assert_eq!(s.flips_final, 0);
         let area: f64 = s
             .local_triangles
             .iter()
-            .map(|t| 0.5 * (s.uv[t[1] as usize] - s.uv[t[0] as usize]).perp_dot(s.uv[t[2] as usize] - s.uv[t[0] as usize]))
+            .map(|t| {
+                0.5 * (s.uv[t[1] as usize] - s.uv[t[0] as usize])
+                    .perp_dot(s.uv[t[2] as usize] - s.uv[t[0] as usize])
+            })
             .sum();
         assert!((area - 1.0).abs() <= 1e-12, "{name}: face {f} area {area}");
         let r = &map.report.patches[f];
         assert!((r.mapped_area - 1.0).abs() <= 1e-12);
         assert!(r.min_area_ratio > 0.0 && r.max_area_ratio.is_finite());
-        assert!(s.uv.iter().all(|p| p.x >= 0.0 && p.x <= 1.0 && p.y >= 0.0 && p.y <= 1.0));
+        assert!(s
+            .uv
+            .iter()
+            .all(|p| p.x >= 0.0 && p.x <= 1.0 && p.y >= 0.0 && p.y <= 1.0));
     }
 
     // Every input vertex maps into the square of its own patch(es) and back to itself exactly.
@@ -119,12 +161,19 @@ fn check_mesh(name: &str) {
         for face in faces {
             let uv = map.vertex_uv(face, v);
             assert!(uv.x >= 0.0 && uv.x <= 1.0 && uv.y >= 0.0 && uv.y <= 1.0);
-            assert_eq!(map.surface_point_on_face(face, uv), p, "{name}: vertex {v} on {face:?}");
+            assert_eq!(
+                map.surface_point_on_face(face, uv),
+                p,
+                "{name}: vertex {v} on {face:?}"
+            );
             assert_eq!(face.embed(uv), c, "{name}: embed/project round trip");
         }
     }
     for (i, &v) in corners.iter().enumerate() {
-        assert_eq!(map.cube[v as usize], tsolid::math::cube::corner_position(i as u8));
+        assert_eq!(
+            map.cube[v as usize],
+            tsolid::math::cube::corner_position(i as u8)
+        );
     }
 
     // Seams: both faces of each cube edge give the same point (≤ 1e-12 × diagonal), the 3-D
@@ -143,21 +192,33 @@ fn check_mesh(name: &str) {
             for &face in &faces {
                 let uv = face.project(q);
                 let pf = map.surface_point_on_face(face, uv);
-                assert!((pf - p3).length() <= 1e-12 * diag, "{name}: edge {k} t {t} face {face:?}");
+                assert!(
+                    (pf - p3).length() <= 1e-12 * diag,
+                    "{name}: edge {k} t {t} face {face:?}"
+                );
                 // Just inside the face: continuity of the piecewise-linear map.
                 let centre = DVec2::splat(0.5);
                 let inside = uv + (centre - uv) * 1e-13;
                 let pi = map.surface_point_on_face(face, inside);
-                assert!((pi - p3).length() <= 1e-9 * diag, "{name}: edge {k} inside {face:?}");
+                assert!(
+                    (pi - p3).length() <= 1e-9 * diag,
+                    "{name}: edge {k} inside {face:?}"
+                );
             }
         }
     }
 
     // Samples: one per working vertex plus one per triangle, all consistent with the map.
     let samples = map.samples();
-    assert_eq!(samples.len(), map.mesh.n_vertices() + map.mesh.n_triangles());
+    assert_eq!(
+        samples.len(),
+        map.mesh.n_vertices() + map.mesh.n_triangles()
+    );
     for s in samples.iter().step_by(97) {
-        assert!((map.surface_point(s.cube) - s.surface).length() <= 1e-12 * diag, "{name}");
+        assert!(
+            (map.surface_point(s.cube) - s.surface).length() <= 1e-12 * diag,
+            "{name}"
+        );
     }
 }
 
@@ -193,10 +254,47 @@ mesh_tests! {
 }
 
 #[test]
+fn coarse_fixtures_are_refined_and_still_map() {
+    // 18 and 66 vertices: corners of valence 4, curves that must share the few edges.
+    let e1 = check_input("icosphere(1)", tsolid::mesh::fixtures::icosphere(1));
+    let r1 = &e1.resources().patch_map.as_ref().unwrap().report;
+    assert!(r1.refinement_rounds > 0, "{r1:?}");
+    assert!(r1.working_vertices > r1.input_vertices);
+    check_input("icosphere(2)", tsolid::mesh::fixtures::icosphere(2));
+    // Every added vertex lies on its recorded input triangle.
+    let map = e1.resources().patch_map.clone().unwrap();
+    let input = &e1.resources().input_mesh;
+    for (v, o) in map.mesh.origin.iter().enumerate() {
+        let [a, b, c] = input.triangle_positions(o.triangle as usize);
+        let p = a * o.bary[0] + b * o.bary[1] + c * o.bary[2];
+        assert!((p - map.mesh.positions[v]).length() <= 1e-15 * input.diagonal());
+        assert!(
+            o.bary.iter().all(|&x| x >= 0.0) && (o.bary.iter().sum::<f64>() - 1.0).abs() < 1e-15
+        );
+    }
+    // The octahedron has 6 vertices: no 8 distinct corners.
+    let mut engine = Engine::new(
+        tsolid::mesh::fixtures::octahedron(),
+        Config::paper_defaults(),
+    )
+    .unwrap();
+    assert!(matches!(
+        engine.run_until(StageId::MapPatches),
+        Err(Error::Stage {
+            stage: StageId::SelectCorners,
+            source: StageError::Mapping(MappingError::TooFewVertices { n_vertices: 6 })
+        })
+    ));
+}
+
+#[test]
 fn all_nineteen_meshes_are_listed() {
     assert_eq!(MESHES.len(), 19);
     for m in MESHES {
-        assert!(Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/meshes").join(m).exists());
+        assert!(Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("tests/data/meshes")
+            .join(m)
+            .exists());
     }
 }
 
@@ -208,7 +306,12 @@ fn corner_overrides_are_checked() {
     match mapped("duck.obj", config) {
         Err(Error::Stage {
             stage: StageId::SelectCorners,
-            source: StageError::Mapping(MappingError::CornerOutOfRange { corner: 7, vertex: 1_000_000, n_vertices: 256 }),
+            source:
+                StageError::Mapping(MappingError::CornerOutOfRange {
+                    corner: 7,
+                    vertex: 1_000_000,
+                    n_vertices: 256,
+                }),
         }) => {}
         other => panic!("{:?}", other.err()),
     }
@@ -230,7 +333,14 @@ fn corner_overrides_are_checked() {
     let engine = mapped("duck.obj", config).unwrap();
     let res = engine.resources();
     assert_eq!(res.corners.as_ref().unwrap().vertices, rotated);
-    assert!(res.patch_map.as_ref().unwrap().report.patches.iter().all(|p| p.flips_final == 0));
+    assert!(res
+        .patch_map
+        .as_ref()
+        .unwrap()
+        .report
+        .patches
+        .iter()
+        .all(|p| p.flips_final == 0));
     // No refinement budget on a mirrored (orientation-reversing) override of a coarse mesh
     // either succeeds or names the blocked curve, never panics.
     let mirrored = [c[1], c[0], c[3], c[2], c[5], c[4], c[7], c[6]];
@@ -239,7 +349,10 @@ fn corner_overrides_are_checked() {
     config.curves.max_refinement_rounds = 0;
     match mapped("duck.obj", config) {
         Ok(e) => assert!(e.resources().patch_map.is_some()),
-        Err(Error::Stage { stage: StageId::TraceCubeEdges, source: StageError::Mapping(MappingError::CurveBlocked { rounds: 0, .. }) }) => {}
+        Err(Error::Stage {
+            stage: StageId::TraceCubeEdges,
+            source: StageError::Mapping(MappingError::CurveBlocked { rounds: 0, .. }),
+        }) => {}
         Err(e) => panic!("{e}"),
     }
 }
@@ -248,7 +361,12 @@ fn corner_overrides_are_checked() {
 fn stages_write_what_they_declare_and_outputs_render() {
     let mut engine = Engine::new(load("paper/duck_319.obj"), Config::paper_defaults()).unwrap();
     engine.run_until(StageId::ScreenMesh).unwrap();
-    for &stage in &[StageId::SelectCorners, StageId::TraceCubeEdges, StageId::PartitionPatches, StageId::MapPatches] {
+    for &stage in &[
+        StageId::SelectCorners,
+        StageId::TraceCubeEdges,
+        StageId::PartitionPatches,
+        StageId::MapPatches,
+    ] {
         let desc = tsolid::systems::desc(stage);
         let before: Vec<u64> = tsolid::Data::all()
             .iter()
@@ -258,9 +376,17 @@ fn stages_write_what_they_declare_and_outputs_render() {
         for (i, b) in tsolid::Data::all().iter().enumerate() {
             let after = tsolid::access::fingerprint(engine.world(), engine.resources(), b);
             if after != before[i] {
-                assert!(desc.writes.contains(b), "{stage} wrote {:?} undeclared", b.names());
+                assert!(
+                    desc.writes.contains(b),
+                    "{stage} wrote {:?} undeclared",
+                    b.names()
+                );
             } else {
-                assert!(!desc.writes.contains(b), "{stage} declared {:?} but did not change it", b.names());
+                assert!(
+                    !desc.writes.contains(b),
+                    "{stage} declared {:?} but did not change it",
+                    b.names()
+                );
             }
         }
     }
@@ -268,28 +394,45 @@ fn stages_write_what_they_declare_and_outputs_render() {
     let vtu = tsolid::mapping::output::patches_vtu(&map);
     assert!(vtu.contains("Name=\"patch\"") && vtu.contains("Name=\"curve\""));
     let n_lines: usize = map.curves.iter().map(|c| c.vertices.len() - 1).sum();
-    assert!(vtu.contains(&format!("NumberOfCells=\"{}\"", map.mesh.n_triangles() + n_lines)));
+    assert!(vtu.contains(&format!(
+        "NumberOfCells=\"{}\"",
+        map.mesh.n_triangles() + n_lines
+    )));
     let obj = tsolid::mapping::output::cube_map_obj(&map);
-    assert_eq!(obj.lines().filter(|l| l.starts_with("v ")).count(), map.mesh.n_vertices());
-    assert_eq!(obj.lines().filter(|l| l.starts_with("f ")).count(), map.mesh.n_triangles());
+    assert_eq!(
+        obj.lines().filter(|l| l.starts_with("v ")).count(),
+        map.mesh.n_vertices()
+    );
+    assert_eq!(
+        obj.lines().filter(|l| l.starts_with("f ")).count(),
+        map.mesh.n_triangles()
+    );
     let json = serde_json::to_string(&map.report).unwrap();
     assert!(json.contains("\"curve_lengths\""));
     // The same map twice: bit-identical.
     let again = mapped("paper/duck_319.obj", Config::paper_defaults()).unwrap();
-    assert_eq!(again.resources().patch_map.as_ref().unwrap().fingerprint(), map.fingerprint());
+    assert_eq!(
+        again.resources().patch_map.as_ref().unwrap().fingerprint(),
+        map.fingerprint()
+    );
 }
 
 fn small_maps() -> &'static Vec<(f64, Arc<PatchMap>)> {
     static MAPS: OnceLock<Vec<(f64, Arc<PatchMap>)>> = OnceLock::new();
     MAPS.get_or_init(|| {
-        ["duck.obj", "paper/duck_319.obj", "fish_blub_lowres.obj", "cubespikes.obj"]
-            .iter()
-            .map(|m| {
-                let e = mapped(m, Config::paper_defaults()).unwrap();
-                let r = e.resources();
-                (r.input_mesh.diagonal(), r.patch_map.clone().unwrap())
-            })
-            .collect()
+        [
+            "duck.obj",
+            "paper/duck_319.obj",
+            "fish_blub_lowres.obj",
+            "cubespikes.obj",
+        ]
+        .iter()
+        .map(|m| {
+            let e = mapped(m, Config::paper_defaults()).unwrap();
+            let r = e.resources();
+            (r.input_mesh.diagonal(), r.patch_map.clone().unwrap())
+        })
+        .collect()
     })
 }
 
@@ -327,7 +470,7 @@ fn distance_to_triangle(p: DVec3, [a, b, c]: [DVec3; 3]) -> f64 {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(256))]
+    #![proptest_config(ProptestConfig { cases: 256, failure_persistence: None, ..ProptestConfig::default() })]
     #[test]
     fn random_square_points_land_on_the_input_surface(
         m in 0usize..4, f in 0usize..6, u in 0.0f64..=1.0, v in 0.0f64..=1.0

@@ -369,7 +369,10 @@ mod tests {
         // Around C0 seen from outside: C1, then C4, then C3 (faces YMin, XMin, ZMin).
         let r0 = rot[0];
         let start = r0.iter().position(|&x| x == 1).unwrap();
-        assert_eq!([r0[start], r0[(start + 1) % 3], r0[(start + 2) % 3]], [1, 4, 3]);
+        assert_eq!(
+            [r0[start], r0[(start + 1) % 3], r0[(start + 2) % 3]],
+            [1, 4, 3]
+        );
     }
 
     #[test]
@@ -385,7 +388,13 @@ mod tests {
     fn chord_params_run_from_zero_to_one() {
         let positions = vec![DVec3::ZERO, DVec3::X, DVec3::new(3.0, 0.0, 0.0)];
         let t = chord_params(&positions, &[0, 1, 2]);
-        assert_eq!(t, vec![0.0, 1.0 / 3.0f64, 1.0].iter().map(|&x| super::super::quantize(x)).collect::<Vec<_>>());
+        assert_eq!(
+            t,
+            [0.0, 1.0 / 3.0f64, 1.0]
+                .iter()
+                .map(|&x| super::super::quantize(x))
+                .collect::<Vec<_>>()
+        );
         assert_eq!(edge_point(2, 0.25), DVec3::new(0.25, 1.0, 0.0));
     }
 }

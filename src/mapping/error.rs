@@ -61,7 +61,9 @@ pub enum MappingError {
         reason: &'static str,
     },
     /// A sparse factorisation failed (matrix not SPD or singular).
-    #[error("sparse {solver} factorisation of patch {face} ({unknowns} unknowns) failed: {reason}")]
+    #[error(
+        "sparse {solver} factorisation of patch {face} ({unknowns} unknowns) failed: {reason}"
+    )]
     SolveFailed {
         /// Patch (cube face index).
         face: usize,

@@ -94,7 +94,10 @@ pub fn solve_patch(
         .map(|&v| face.project(cube[v as usize]))
         .collect();
     uv.resize(vertices.len(), DVec2::ZERO);
-    let pos: Vec<DVec3> = vertices.iter().map(|&v| mesh.positions[v as usize]).collect();
+    let pos: Vec<DVec3> = vertices
+        .iter()
+        .map(|&v| mesh.positions[v as usize])
+        .collect();
     let unknown = |i: u32| (i as usize).checked_sub(n_boundary);
 
     let solve_with = |kind: WeightKind| -> Result<Vec<DVec2>, MappingError> {
@@ -148,7 +151,11 @@ pub fn solve_patch(
                         (None, None) => {}
                     }
                 }
-                trip.extend(diag.iter().enumerate().map(|(r, &d)| (r as u32, r as u32, d)));
+                trip.extend(
+                    diag.iter()
+                        .enumerate()
+                        .map(|(r, &d)| (r as u32, r as u32, d)),
+                );
             }
             WeightKind::MeanValue => {
                 for tri in &local_triangles {
@@ -170,7 +177,10 @@ pub fn solve_patch(
             unknowns: n_interior,
             reason,
         })?;
-        let bad = x.iter().filter(|x| !(x[0].is_finite() && x[1].is_finite())).count();
+        let bad = x
+            .iter()
+            .filter(|x| !(x[0].is_finite() && x[1].is_finite()))
+            .count();
         if bad > 0 {
             return Err(MappingError::NonFinite {
                 face: face.index(),

@@ -64,7 +64,12 @@ impl TriangleGrid {
     /// gets exactly (1, 0, 0) up to order; otherwise the candidate with the largest smallest
     /// barycentric coordinate wins (≥ 0 up to rounding inside the triangulated square).
     /// `None` only for an empty triangulation.
-    pub fn locate(&self, uv: &[DVec2], triangles: &[[u32; 3]], p: DVec2) -> Option<(u32, [f64; 3])> {
+    pub fn locate(
+        &self,
+        uv: &[DVec2],
+        triangles: &[[u32; 3]],
+        p: DVec2,
+    ) -> Option<(u32, [f64; 3])> {
         let r = self.resolution as f64;
         let cell = |x: f64| ((x * r).floor().max(0.0) as usize).min(self.resolution - 1);
         let c = cell(p.y) * self.resolution + cell(p.x);
@@ -100,7 +105,13 @@ mod tests {
 
     #[test]
     fn locates_points_in_a_split_square() {
-        let uv = vec![DVec2::ZERO, DVec2::X, DVec2::ONE, DVec2::Y, DVec2::splat(0.5)];
+        let uv = vec![
+            DVec2::ZERO,
+            DVec2::X,
+            DVec2::ONE,
+            DVec2::Y,
+            DVec2::splat(0.5),
+        ];
         let tris = vec![[0, 1, 4], [1, 2, 4], [2, 3, 4], [3, 0, 4]];
         let grid = TriangleGrid::build(&uv, &tris);
         let (t, b) = grid.locate(&uv, &tris, DVec2::new(0.5, 0.1)).unwrap();

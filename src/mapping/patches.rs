@@ -116,10 +116,22 @@ pub fn partition(
         }
     };
     if bad_seed {
-        return Err(fail(0, 0, 0, 0, "a triangle lies on the sides of two faces"));
+        return Err(fail(
+            0,
+            0,
+            0,
+            0,
+            "a triangle lies on the sides of two faces",
+        ));
     }
     if n_regions != 6 {
-        return Err(fail(0, 0, 0, 0, "the curves do not cut the surface into 6 regions"));
+        return Err(fail(
+            0,
+            0,
+            0,
+            0,
+            "the curves do not cut the surface into 6 regions",
+        ));
     }
     let mut region_face = [u8::MAX; 6];
     for t in 0..n_t {
@@ -134,7 +146,13 @@ pub fn partition(
     let mut sorted = region_face;
     sorted.sort_unstable();
     if sorted != [0, 1, 2, 3, 4, 5] {
-        return Err(fail(0, 0, 0, 0, "the regions do not match the six faces one to one"));
+        return Err(fail(
+            0,
+            0,
+            0,
+            0,
+            "the regions do not match the six faces one to one",
+        ));
     }
     let triangle_face: Vec<u8> = region.iter().map(|&r| region_face[r as usize]).collect();
     // Euler characteristic and boundary of each region.

@@ -45,14 +45,26 @@ mod tests {
         let below = DVec2::new(24.0, f64::from_bits(24.0f64.to_bits() - 1));
         assert!(orient2d(a, b, above) > 0.0);
         assert!(orient2d(a, b, below) < 0.0);
-        // Classic failure of the naive formula (Kettner et al.): tiny perturbations of a point
-        // near a long line.
-        let p = DVec2::new(0.5 + f64::EPSILON * 3.0, 0.5);
-        let q = DVec2::new(17.300000000000001, 17.300000000000001);
-        let r = DVec2::new(24.00000000000005, 24.0000000000000053);
-        let exact = orient2d(p, q, r);
-        let reversed = orient2d(p, r, q);
-        assert_eq!(exact.signum(), -reversed.signum());
-        assert!(exact != 0.0);
+        // Kettner et al.'s classic: a point a few ulps right of the line y = x through
+        // (12, 12) and (24, 24). The exact sign is 0 on the line and negative for every
+        // shift to the right, whatever the naive determinant says.
+        let (b, c) = (DVec2::splat(12.0), DVec2::splat(24.0));
+        let mut naive_wrong = 0;
+        for k in 0..256u64 {
+            let p = DVec2::new(f64::from_bits(0.5f64.to_bits() + k), 0.5);
+            let o = orient2d(p, b, c);
+            if k == 0 {
+                assert_eq!(o, 0.0);
+            } else {
+                assert!(o < 0.0, "shift {k}: {o}");
+                assert!(orient2d(p, c, b) > 0.0);
+            }
+            let fast = orient2d_fast(p, b, c);
+            if (fast < 0.0) != (k > 0) || (k == 0 && fast != 0.0) {
+                naive_wrong += 1;
+            }
+        }
+        // The naive formula is wrong for some of these (that is why the exact one exists).
+        assert!(naive_wrong > 0);
     }
 }

@@ -68,7 +68,10 @@ mod tests {
             (2, 2, 2.0),
         ];
         let b = [[0.0, -1.0], [0.0, 2.0], [4.0, -1.0]];
-        for x in [solve_spd(3, &t, &b).unwrap(), solve_general(3, &t, &b).unwrap()] {
+        for x in [
+            solve_spd(3, &t, &b).unwrap(),
+            solve_general(3, &t, &b).unwrap(),
+        ] {
             for (xi, want) in x.iter().zip([[1.0, 0.0], [2.0, 1.0], [3.0, 0.0]]) {
                 assert!((xi[0] - want[0]).abs() < 1e-14 && (xi[1] - want[1]).abs() < 1e-14);
             }

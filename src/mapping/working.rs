@@ -84,12 +84,11 @@ impl WorkingMesh {
             input_triangles[t as usize],
         );
         let mut out = [0.0; 3];
-        for k in 0..3 {
+        for (k, &corner) in src.iter().enumerate() {
             if o.bary[k] != 0.0 {
-                let j = dst
-                    .iter()
-                    .position(|&x| x == src[k])
-                    .expect("invariant: a working vertex lies in the closure of its triangles' parent");
+                let j = dst.iter().position(|&x| x == corner).expect(
+                    "invariant: a working vertex lies in the closure of its triangles' parent",
+                );
                 out[j] += o.bary[k];
             }
         }

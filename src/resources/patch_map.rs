@@ -223,10 +223,15 @@ impl PatchMap {
                 })
                 .collect();
             let surface = map.surface_points_on_face(s.face, &centres);
-            samples.extend(centres.iter().zip(surface).map(|(&uv, surface)| SurfaceSample {
-                cube: s.face.embed(uv),
-                surface,
-            }));
+            samples.extend(
+                centres
+                    .iter()
+                    .zip(surface)
+                    .map(|(&uv, surface)| SurfaceSample {
+                        cube: s.face.embed(uv),
+                        surface,
+                    }),
+            );
         }
         map.samples = samples;
         map
@@ -338,8 +343,7 @@ impl PatchMap {
                     .iter()
                     .position(|&[a, b]| {
                         let (pa, pb) = (corner_position(a), corner_position(b));
-                        pa[axis] != pb[axis]
-                            && (0..3).all(|x| x == axis || pa[x] == p[x])
+                        pa[axis] != pb[axis] && (0..3).all(|x| x == axis || pa[x] == p[x])
                     })
                     .expect("invariant: two fixed 0/1 coordinates name a cube edge");
                 self.edge_point(k, p[axis])
