@@ -494,3 +494,55 @@ proptest! {
         prop_assert!((q - p).length() <= 1e-12 * diag);
     }
 }
+
+#[test]
+fn the_map_is_bit_identical_for_any_thread_count() {
+    let run = |threads: usize| {
+        let pool = Arc::new(
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap(),
+        );
+        let mut engine = Engine::new(load("paper/fish_2674.obj"), Config::paper_defaults())
+            .unwrap()
+            .with_thread_pool(pool);
+        engine.run_until(StageId::MapPatches).unwrap();
+        let map = engine.resources().patch_map.clone().unwrap();
+        let probe: Vec<DVec3> = (0..500)
+            .map(|i| {
+                let face = CubeFace::ALL[i % 6];
+                face.embed(DVec2::new(
+                    (i as f64 * 0.618).fract(),
+                    (i as f64 * 0.377).fract(),
+                ))
+            })
+            .collect();
+        (map.fingerprint(), map.surface_points(&probe))
+    };
+    let (h1, p1) = run(1);
+    let (h2, p2) = run(2);
+    assert_eq!(h1, h2);
+    assert_eq!(p1, p2);
+}
+
+#[test]
+fn folded_cotangent_maps_fall_back_to_mean_value_weights() {
+    // cheburashka's ears fold one patch over with cotangent weights.
+    let engine = mapped("cheburashka.obj", Config::paper_defaults()).unwrap();
+    let report = &engine.resources().patch_map.as_ref().unwrap().report;
+    let fallback: Vec<_> = report
+        .patches
+        .iter()
+        .filter(|p| p.weights == tsolid::mapping::harmonic::WeightKind::MeanValue)
+        .collect();
+    assert!(!fallback.is_empty());
+    for p in fallback {
+        assert!(p.flips_cot > 0 && p.flips_final == 0, "{p:?}");
+    }
+    let diag = engine
+        .diagnostics()
+        .iter()
+        .any(|(s, d)| *s == StageId::MapPatches && d.code == "mean_value_fallback");
+    assert!(diag);
+}

@@ -91,6 +91,10 @@ impl TriangleGrid {
                 orient2d_fast(a, b, p) / d,
             ];
             let m = bary[0].min(bary[1]).min(bary[2]);
+            if m > 0.0 {
+                // Strictly inside: no other triangle can contain p, and p is no vertex.
+                return Some((t, bary));
+            }
             if best.is_none_or(|(bm, _, _)| m > bm) {
                 best = Some((m, t, bary));
             }
