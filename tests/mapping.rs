@@ -315,6 +315,14 @@ fn corner_overrides_are_checked() {
         }) => {}
         other => panic!("{:?}", other.err()),
     }
+    // The CLI path: `--set corners.corners=[..]` parses into the section.
+    let mut config = Config::paper_defaults();
+    config.set("corners.corners", "[1,2,3,4,5,6,7,8]").unwrap();
+    assert_eq!(config.corners.corners, Some([1, 2, 3, 4, 5, 6, 7, 8]));
+    assert!(matches!(
+        config.set("corners.corners", "[1,2,3,4,5,6,7,1]"),
+        Err(tsolid::ConfigError::BadCorners { .. })
+    ));
     // Repeated: rejected by config validation.
     let mut config = Config::paper_defaults();
     config.corners.corners = Some([0, 1, 2, 3, 4, 5, 6, 0]);
