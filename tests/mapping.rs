@@ -50,9 +50,22 @@ fn mapped(name: &str, config: Config) -> Result<Engine, Error> {
     Ok(engine)
 }
 
-/// Every invariant of the acceptance list, on one mesh.
+/// Every invariant of the acceptance list, on one mesh file.
 fn check_mesh(name: &str) {
-    let engine = mapped(name, Config::paper_defaults()).unwrap_or_else(|e| panic!("{name}: {e}"));
+    check_input(name, load(name));
+}
+
+/// Every invariant of the acceptance list, on one mesh.
+fn check_input(name: &str, mesh: InputMesh) -> Engine {
+    let mut engine = Engine::new(mesh, Config::paper_defaults()).unwrap();
+    engine
+        .run_until(StageId::MapPatches)
+        .unwrap_or_else(|e| panic!("{name}: {e}"));
+    check_engine(name, &engine);
+    engine
+}
+
+fn check_engine(name: &str, engine: &Engine) {
     let res = engine.resources();
     let input = &res.input_mesh;
     let diag = input.diagonal();
@@ -241,6 +254,40 @@ mesh_tests! {
 }
 
 #[test]
+fn coarse_fixtures_are_refined_and_still_map() {
+    // 18 and 66 vertices: corners of valence 4, curves that must share the few edges.
+    let e1 = check_input("icosphere(1)", tsolid::mesh::fixtures::icosphere(1));
+    let r1 = &e1.resources().patch_map.as_ref().unwrap().report;
+    assert!(r1.refinement_rounds > 0, "{r1:?}");
+    assert!(r1.working_vertices > r1.input_vertices);
+    check_input("icosphere(2)", tsolid::mesh::fixtures::icosphere(2));
+    // Every added vertex lies on its recorded input triangle.
+    let map = e1.resources().patch_map.clone().unwrap();
+    let input = &e1.resources().input_mesh;
+    for (v, o) in map.mesh.origin.iter().enumerate() {
+        let [a, b, c] = input.triangle_positions(o.triangle as usize);
+        let p = a * o.bary[0] + b * o.bary[1] + c * o.bary[2];
+        assert!((p - map.mesh.positions[v]).length() <= 1e-15 * input.diagonal());
+        assert!(
+            o.bary.iter().all(|&x| x >= 0.0) && (o.bary.iter().sum::<f64>() - 1.0).abs() < 1e-15
+        );
+    }
+    // The octahedron has 6 vertices: no 8 distinct corners.
+    let mut engine = Engine::new(
+        tsolid::mesh::fixtures::octahedron(),
+        Config::paper_defaults(),
+    )
+    .unwrap();
+    assert!(matches!(
+        engine.run_until(StageId::MapPatches),
+        Err(Error::Stage {
+            stage: StageId::SelectCorners,
+            source: StageError::Mapping(MappingError::TooFewVertices { n_vertices: 6 })
+        })
+    ));
+}
+
+#[test]
 fn all_nineteen_meshes_are_listed() {
     assert_eq!(MESHES.len(), 19);
     for m in MESHES {
@@ -268,6 +315,14 @@ fn corner_overrides_are_checked() {
         }) => {}
         other => panic!("{:?}", other.err()),
     }
+    // The CLI path: `--set corners.corners=[..]` parses into the section.
+    let mut config = Config::paper_defaults();
+    config.set("corners.corners", "[1,2,3,4,5,6,7,8]").unwrap();
+    assert_eq!(config.corners.corners, Some([1, 2, 3, 4, 5, 6, 7, 8]));
+    assert!(matches!(
+        config.set("corners.corners", "[1,2,3,4,5,6,7,1]"),
+        Err(tsolid::ConfigError::BadCorners { .. })
+    ));
     // Repeated: rejected by config validation.
     let mut config = Config::paper_defaults();
     config.corners.corners = Some([0, 1, 2, 3, 4, 5, 6, 0]);
@@ -423,7 +478,7 @@ fn distance_to_triangle(p: DVec3, [a, b, c]: [DVec3; 3]) -> f64 {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(256))]
+    #![proptest_config(ProptestConfig { cases: 256, failure_persistence: None, ..ProptestConfig::default() })]
     #[test]
     fn random_square_points_land_on_the_input_surface(
         m in 0usize..4, f in 0usize..6, u in 0.0f64..=1.0, v in 0.0f64..=1.0
@@ -446,4 +501,56 @@ proptest! {
         let q = map.surface_point(face.embed(uv));
         prop_assert!((q - p).length() <= 1e-12 * diag);
     }
+}
+
+#[test]
+fn the_map_is_bit_identical_for_any_thread_count() {
+    let run = |threads: usize| {
+        let pool = Arc::new(
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap(),
+        );
+        let mut engine = Engine::new(load("paper/fish_2674.obj"), Config::paper_defaults())
+            .unwrap()
+            .with_thread_pool(pool);
+        engine.run_until(StageId::MapPatches).unwrap();
+        let map = engine.resources().patch_map.clone().unwrap();
+        let probe: Vec<DVec3> = (0..500)
+            .map(|i| {
+                let face = CubeFace::ALL[i % 6];
+                face.embed(DVec2::new(
+                    (i as f64 * 0.618).fract(),
+                    (i as f64 * 0.377).fract(),
+                ))
+            })
+            .collect();
+        (map.fingerprint(), map.surface_points(&probe))
+    };
+    let (h1, p1) = run(1);
+    let (h2, p2) = run(2);
+    assert_eq!(h1, h2);
+    assert_eq!(p1, p2);
+}
+
+#[test]
+fn folded_cotangent_maps_fall_back_to_mean_value_weights() {
+    // cheburashka's ears fold one patch over with cotangent weights.
+    let engine = mapped("cheburashka.obj", Config::paper_defaults()).unwrap();
+    let report = &engine.resources().patch_map.as_ref().unwrap().report;
+    let fallback: Vec<_> = report
+        .patches
+        .iter()
+        .filter(|p| p.weights == tsolid::mapping::harmonic::WeightKind::MeanValue)
+        .collect();
+    assert!(!fallback.is_empty());
+    for p in fallback {
+        assert!(p.flips_cot > 0 && p.flips_final == 0, "{p:?}");
+    }
+    let diag = engine
+        .diagnostics()
+        .iter()
+        .any(|(s, d)| *s == StageId::MapPatches && d.code == "mean_value_fallback");
+    assert!(diag);
 }

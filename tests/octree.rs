@@ -60,7 +60,7 @@ fn config(eps: f64) -> Config {
 
 fn build(map: &RadialMap, config: Config) -> Engine {
     let mut e = engine(map, config);
-    e.run_until(StageId::MeasureError)
+    e.run_span(StageId::SubdivideOctree, StageId::MeasureError)
         .expect("octree stages run");
     e
 }
@@ -376,7 +376,7 @@ fn the_element_budget_stops_refinement_with_a_named_error() {
     let mut config = Config::paper_defaults();
     config.refine.max_elements = 2000;
     let mut engine = engine(&map, config);
-    match engine.run_until(StageId::MeasureError) {
+    match engine.run_span(StageId::SubdivideOctree, StageId::MeasureError) {
         Err(Error::Stage {
             stage: StageId::SubdivideOctree,
             source:
@@ -392,9 +392,18 @@ fn the_element_budget_stops_refinement_with_a_named_error() {
         other => panic!("expected TooManyElements, got {other:?}"),
     }
     let message = engine
-        .run_until(StageId::MeasureError)
+        .run_span(StageId::SubdivideOctree, StageId::MeasureError)
         .err()
-        .map(|e| e.to_string())
+        .map(|e| {
+            // The full chain, as the CLI prints it.
+            let mut text = e.to_string();
+            let mut source = std::error::Error::source(&e);
+            while let Some(cause) = source {
+                text = format!("{text}: {cause}");
+                source = cause.source();
+            }
+            text
+        })
         .unwrap_or_default();
     assert!(
         message.contains("raise refine.max_elements or refine.eps"),
@@ -432,7 +441,7 @@ fn output_is_identical_for_one_and_two_threads() {
             .build()
             .expect("thread pool");
         let mut e = engine(&map, Config::paper_defaults()).with_thread_pool(Arc::new(pool));
-        e.run_until(StageId::MeasureError)
+        e.run_span(StageId::SubdivideOctree, StageId::MeasureError)
             .expect("octree stages run");
         let bits = [
             Data::TMESH,
@@ -484,7 +493,7 @@ fn stages_write_only_what_they_declare_and_rerun_when_stale() {
     let n0 = report(&engine).elements;
     engine.set_config(config(1e-3)).expect("valid");
     assert!(engine.is_stale(StageId::SubdivideOctree));
-    engine.run_stale().expect("rerun");
+    engine.run_from(StageId::SubdivideOctree).expect("rerun");
     assert!(report(&engine).elements > n0);
     assert_eq!(engine.profile().stats(StageId::RelocateInterior).runs, 2);
 }

@@ -390,7 +390,7 @@ mod tests {
         let t = chord_params(&positions, &[0, 1, 2]);
         assert_eq!(
             t,
-            vec![0.0, 1.0 / 3.0f64, 1.0]
+            [0.0, 1.0 / 3.0f64, 1.0]
                 .iter()
                 .map(|&x| super::super::quantize(x))
                 .collect::<Vec<_>>()
