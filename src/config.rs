@@ -167,19 +167,21 @@ impl CurvesConfig {
 pub struct RefineConfig {
     /// ε of §3.2, relative to the bounding-box diagonal: a boundary element is split while
     /// the two-sided distance between one of its boundary faces and the surface exceeds
-    /// ε · diagonal (`--eps`). Default 2e-3; the paper does not state its ε. Rationale: on
-    /// analytic maps (`benches/octree.rs`) 2e-3 gives 2.8 k octree nodes (≈ 3.9 k with the
-    /// pillow layer's boundary copies) for a smooth ellipsoid and 5.2 k (≈ 7.1 k) for a bumpy
-    /// sphere, boundary levels 4–5; real models add sharper features and map distortion, so
-    /// this lands near the paper's Table 1 (4,794–16,568 T-mesh nodes). 1e-3 roughly
-    /// doubles the counts. To be calibrated on the real maps.
+    /// ε · diagonal (`--eps`). Default 5e-3; the paper does not state its ε. Calibration on
+    /// the five paper-sized models (`cargo test --release --test octree real_meshes`): octree
+    /// nodes before pillowing duck_319 4,204, fish_2674 7,711, egea_4500 3,835, bunny_4833
+    /// 7,704, cow_3661 5,696 — with the pillow layer's boundary copies this is the range of
+    /// the paper's Table 1 (4,794–16,568 T-mesh nodes). 2.5e-3 roughly doubles the counts.
     pub eps: f64,
     /// Level of the uniform octree refinement starts from. Default 0: the paper starts from
     /// the unit cube.
     pub min_level: u8,
     /// No element is split beyond this level (`--max-level`, paper: "a multi-resolution
     /// solid T-spline by choosing different octree levels"); faces still above ε at the cap
-    /// are reported as a diagnostic. Default 10; at most 20 (integer coordinates).
+    /// are reported as a diagnostic (`refine_level_cap`). Default 20, the most the integer
+    /// coordinates hold: the cap is a memory guard, `max_elements` the real budget. Only
+    /// meshes whose harmonic map compresses a region far below ε (the thin `sword` blade:
+    /// patch-area ratio down to 1e-15) reach it.
     pub max_level: u8,
     /// Refinement stops with an error instead of producing more elements. Default 10⁶
     /// (≈ 1 GB of T-mesh entities).
@@ -190,9 +192,9 @@ impl RefineConfig {
     /// Defaults (see the field docs).
     pub fn paper_defaults() -> Self {
         RefineConfig {
-            eps: 2e-3,
+            eps: 5e-3,
             min_level: 0,
-            max_level: 10,
+            max_level: 20,
             max_elements: 1_000_000,
         }
     }
@@ -303,7 +305,7 @@ mod tests {
         assert_eq!(bad(|r| r.eps = -1e-3), "refine.eps");
         assert_eq!(bad(|r| r.eps = f64::NAN), "refine.eps");
         assert_eq!(bad(|r| r.max_level = 21), "refine.max_level");
-        assert_eq!(bad(|r| r.min_level = 11), "refine.min_level");
+        assert_eq!(bad(|r| r.min_level = 21), "refine.min_level");
         assert_eq!(
             bad(|r| {
                 r.min_level = 3;

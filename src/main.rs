@@ -52,6 +52,11 @@ struct BuildArgs {
     /// Worker threads (default: all cores).
     #[arg(long)]
     threads: Option<usize>,
+    /// Input-vertex indices (0-based, as `tsolid check` counts them) of the cube corners
+    /// C0..C7 in VTK hexahedron order: (0,0,0) (1,0,0) (1,1,0) (0,1,0) (0,0,1) (1,0,1) (1,1,1)
+    /// (0,1,1). Default: automatic selection.
+    #[arg(long, value_name = "I0,..,I7", value_delimiter = ',', num_args = 8)]
+    corners: Option<Vec<u32>>,
     /// Surface tolerance ε of the octree refinement, relative to the bounding-box diagonal
     /// (config `refine.eps`).
     #[arg(long)]
@@ -114,6 +119,14 @@ fn build(args: &BuildArgs) -> anyhow::Result<()> {
     if args.allow_self_intersections {
         config.mesh.self_intersections = tsolid::config::SelfIntersectionPolicy::Warn;
     }
+    if let Some(corners) = &args.corners {
+        let corners: [u32; 8] = corners.as_slice().try_into().map_err(|_| {
+            Error::Config(tsolid::ConfigError::BadCorners {
+                reason: format!("--corners needs 8 vertex indices, got {}", corners.len()),
+            })
+        })?;
+        config.corners.corners = Some(corners);
+    }
     if let Some(eps) = args.eps {
         config.refine.eps = eps;
     }
@@ -165,6 +178,16 @@ fn build(args: &BuildArgs) -> anyhow::Result<()> {
     let text = serde_json::to_string_pretty(&report).context("cannot serialise the report")?;
     let report_path = args.out.join("report.json");
     let mut outputs: Vec<(PathBuf, Vec<u8>)> = Vec::new();
+    if let Some(map) = &engine.resources().patch_map {
+        outputs.push((
+            args.out.join("patches.vtu"),
+            tsolid::mapping::output::patches_vtu(map).into_bytes(),
+        ));
+        outputs.push((
+            args.out.join("cube_map.obj"),
+            tsolid::mapping::output::cube_map_obj(map).into_bytes(),
+        ));
+    }
     if engine.resources().octree_index.is_some() {
         let grid = tsolid::io::tmesh::tmesh_grid(engine.world());
         outputs.push((args.out.join("tmesh.vtu"), grid.to_xml().into_bytes()));

@@ -57,6 +57,12 @@ pub fn build(engine: &Engine, input: &InputInfo) -> Value {
             serde_json::to_value(stats).unwrap_or(Value::Null),
         );
     }
+    if let Some(map) = &res.patch_map {
+        root.insert(
+            "mapping".into(),
+            serde_json::to_value(&map.report).unwrap_or(Value::Null),
+        );
+    }
     if let Some(octree) = &res.octree_report {
         root.insert(
             "tmesh".into(),

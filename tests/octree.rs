@@ -18,6 +18,8 @@ use tsolid::math::cube::{CubeFace, CORNERS, EDGES};
 use tsolid::octree::key::NEIGHBOUR_OFFSETS;
 use tsolid::octree::{CellKey, Octree, OctreeError};
 use tsolid::resources::{CubeSurfaceMap, OctreeReport, RadialMap, RadialShape};
+
+mod common;
 use tsolid::{Config, Data, Engine, Error, StageError, StageId};
 
 fn ellipsoid() -> RadialMap {
@@ -125,7 +127,7 @@ fn check_balanced_tiling(leaves: &[CellKey]) {
 }
 
 /// Every invariant of §3.2 that holds for any map and ε.
-fn check_tmesh(engine: &Engine, map: &RadialMap) {
+fn check_tmesh(engine: &Engine, map: &dyn CubeSurfaceMap) {
     let world = engine.world();
     let leaves = leaves(engine);
     check_balanced_tiling(&leaves);
@@ -177,7 +179,12 @@ fn check_tmesh(engine: &Engine, map: &RadialMap) {
                 assert_eq!(m, p[axis] + s / 2, "the only edge node is the midpoint");
                 hanging_edges += 1;
             }
-            assert_eq!(within.len(), usize::from(hanging.edges[e].is_some()));
+            assert_eq!(
+                within.len(),
+                usize::from(hanging.edges[e].is_some()),
+                "edge {e} of {cell:?}: nodes inside {within:?}, hanging {:?}",
+                hanging.edges[e]
+            );
         }
         for f in CubeFace::ALL {
             let (axis, u, v) = (f.axis(), (f.axis() + 1) % 3, (f.axis() + 2) % 3);
@@ -190,13 +197,15 @@ fn check_tmesh(engine: &Engine, map: &RadialMap) {
                 .copied()
                 .collect();
             assert!(within.len() <= 1, "face {f:?} of {cell:?} holds {within:?}");
+            // A one-unit leaf (level MAX_LEVEL) has no centre distinct from its corners.
             let centre = (lo[u] + s / 2, lo[v] + s / 2);
-            assert_eq!(!within.is_empty(), plane.contains(&centre));
-            assert_eq!(hanging.faces[f.index()].is_some(), plane.contains(&centre));
+            let centre_node = s > 1 && plane.contains(&centre);
+            assert_eq!(!within.is_empty(), centre_node);
+            assert_eq!(hanging.faces[f.index()].is_some(), centre_node);
             hanging_faces += within.len();
         }
         let body = [0, 1, 2].map(|a| cell.origin[a] + s / 2);
-        assert!(!key_set.contains(&body), "node inside {cell:?}");
+        assert!(s == 1 || !key_set.contains(&body), "node inside {cell:?}");
     }
 
     // Node kinds agree with the hanging-node lists.
@@ -374,6 +383,7 @@ fn max_level_gives_the_coarser_tmesh_of_the_same_construction() {
 fn the_element_budget_stops_refinement_with_a_named_error() {
     let map = bumpy();
     let mut config = Config::paper_defaults();
+    config.refine.eps = 1e-3;
     config.refine.max_elements = 2000;
     let mut engine = engine(&map, config);
     match engine.run_span(StageId::SubdivideOctree, StageId::MeasureError) {
@@ -548,5 +558,93 @@ proptest::proptest! {
             proptest::prop_assert!(tree.is_strongly_balanced());
             check_balanced_tiling(&tree.sorted_leaves());
         }
+    }
+}
+
+/// The real meshes: the harmonic map of §3.1 feeding the octree at the default ε, and at a
+/// finer ε on the paper-sized meshes.
+fn check_real(rel: &str, eps: Option<f64>) {
+    let mut config = Config::paper_defaults();
+    if let Some(eps) = eps {
+        config.refine.eps = eps;
+    }
+    let mut engine = Engine::new(common::load(rel), config).expect("valid config");
+    engine
+        .run_until(StageId::MeasureError)
+        .unwrap_or_else(|e| panic!("{rel}: {e}"));
+    let map = engine
+        .resources()
+        .surface_map
+        .clone()
+        .expect("map_patches wrote the map");
+    check_tmesh(&engine, map.as_ref());
+    let r = report(&engine);
+    let capped = engine
+        .diagnostics()
+        .iter()
+        .any(|(_, d)| d.code == "refine_level_cap");
+    if r.faces_above_eps > 0 {
+        // Only the level cap may leave faces above ε, and then it is named.
+        assert!(
+            capped,
+            "{rel}: {} faces above eps without a diagnostic",
+            r.faces_above_eps
+        );
+    } else {
+        assert!(
+            r.max_error <= engine.config().refine.eps,
+            "{rel}: {}",
+            r.max_error
+        );
+    }
+}
+
+const REAL_MESHES: [&str; 19] = [
+    "paper/duck_319.obj",
+    "paper/fish_2674.obj",
+    "paper/egea_4500.obj",
+    "paper/bunny_4833.obj",
+    "paper/cow_3661.obj",
+    "duck.obj",
+    "fish_blub_lowres.obj",
+    "cubespikes.obj",
+    "spot.obj",
+    "bunny_closed.obj",
+    "homer.obj",
+    "fandisk.obj",
+    "cheburashka.obj",
+    "fish_blub.obj",
+    "hand.obj",
+    "sword.obj",
+    "armadillo.obj",
+    "nefertiti.obj",
+    "igea.obj",
+];
+
+#[test]
+fn real_meshes_paper_sized_default_eps() {
+    for rel in &REAL_MESHES[..5] {
+        check_real(rel, None);
+    }
+}
+
+#[test]
+fn real_meshes_paper_sized_finer_eps() {
+    for rel in &REAL_MESHES[..5] {
+        check_real(rel, Some(2.5e-3));
+    }
+}
+
+#[test]
+fn real_meshes_small_default_eps() {
+    for rel in &REAL_MESHES[5..13] {
+        check_real(rel, None);
+    }
+}
+
+#[test]
+fn real_meshes_large_default_eps() {
+    for rel in &REAL_MESHES[13..] {
+        check_real(rel, None);
     }
 }

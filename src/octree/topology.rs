@@ -150,11 +150,15 @@ impl Topology {
         let elements = par::map(&leaves, |leaf| {
             let (o, s) = (leaf.origin(), leaf.size());
             let keys = CORNERS.map(|c| corner_key(o, s, c));
-            let edge_hanging =
-                EDGES.map(|[a, b]| node(midpoint(keys[a as usize], keys[b as usize])));
+            // A leaf of one unit (level MAX_LEVEL) has no midpoints: the integer "midpoint"
+            // would be its own corner.
+            let splittable = s > 1;
+            let edge_hanging = EDGES.map(|[a, b]| {
+                node(midpoint(keys[a as usize], keys[b as usize])).filter(|_| splittable)
+            });
             let face_hanging = CubeFace::ALL.map(|f| {
                 let c = f.corners();
-                node(midpoint(keys[c[0] as usize], keys[c[2] as usize]))
+                node(midpoint(keys[c[0] as usize], keys[c[2] as usize])).filter(|_| splittable)
             });
             ElementTopo {
                 corners: keys.map(corner),
@@ -215,7 +219,9 @@ impl Topology {
                     },
                     nodes: keys.map(corner),
                     elements,
-                    hanging: [0, 1, 2, 3].map(|k| node(midpoint(keys[k], keys[(k + 1) % 4]))),
+                    hanging: [0, 1, 2, 3].map(|k| {
+                        node(midpoint(keys[k], keys[(k + 1) % 4])).filter(|_| leaf.size() > 1)
+                    }),
                     boundary,
                 });
             }
