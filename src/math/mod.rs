@@ -1,3 +1,6 @@
 //! Pure numerical kernels and tables (no hecs).
 
 pub mod cube;
+pub mod hex;
+pub mod jacobian;
+pub mod lp;
