@@ -38,6 +38,7 @@ pub mod math;
 pub mod mesh;
 pub mod par;
 pub mod profile;
+pub mod quality;
 pub mod resources;
 pub mod stage;
 

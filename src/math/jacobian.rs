@@ -49,7 +49,9 @@ pub fn scaled_jacobians(p: &[DVec3; 8]) -> [f64; 8] {
 
 /// Worst (minimum) corner scaled Jacobian of a hex: the element quality of Table 1.
 pub fn min_scaled_jacobian(p: &[DVec3; 8]) -> f64 {
-    scaled_jacobians(p).into_iter().fold(f64::INFINITY, f64::min)
+    scaled_jacobians(p)
+        .into_iter()
+        .fold(f64::INFINITY, f64::min)
 }
 
 #[cfg(test)]
@@ -90,7 +92,7 @@ mod tests {
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(64))]
         #[test]
-        fn invariant_under_similarity(s in 0.1f64..10.0, tx in -5.0f64..5.0, angle in 0.0f64..6.28) {
+        fn invariant_under_similarity(s in 0.1f64..10.0, tx in -5.0f64..5.0, angle in 0.0f64..std::f64::consts::TAU) {
             let rot = glam::DMat3::from_axis_angle(DVec3::new(1.0, 2.0, 3.0).normalize(), angle);
             let base = unit().map(|q| q + DVec3::new(0.1 * q.y * q.z, -0.2 * q.x, 0.15 * q.x * q.y));
             let moved = base.map(|q| rot * (s * q) + DVec3::splat(tx));

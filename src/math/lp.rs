@@ -13,6 +13,9 @@
 //! minimum ratios), so the method terminates on degenerate problems; it is deterministic and
 //! its cost per pivot is `O(m)`.
 
+// Index loops below mirror the matrix algebra of the method on ≤ 4×4 arrays.
+#![allow(clippy::needless_range_loop)]
+
 use glam::DVec3;
 
 /// One constraint `g · x + h ≥ t · s`.

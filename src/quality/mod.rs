@@ -1,0 +1,285 @@
+//! T-mesh quality kernels of paper §3.3 on dense arrays: virtual hexes (Fig. 10), pillowing,
+//! smoothing and worst-Jacobian optimisation.
+//!
+//! These are pure functions on a [`HexMesh`] (positions, hexes in VTK corner order, hanging
+//! nodes per element). The ECS stages gather the T-mesh into these arrays once per stage, run
+//! the kernel and scatter the positions back (architecture.md §"dense arrays").
+//!
+//! * [`virtual_hex`]: every element as 2^k virtual hexes whose corners are fixed linear
+//!   combinations of real nodes; [`QualityTopology`] bundles them with the node adjacency and
+//!   a deterministic colouring.
+//! * [`pillow`]: one boundary layer ([`pillow::pillow`]).
+//! * [`smooth`]: Jacobi mass-centre smoothing with a quality guard ([`smooth::smooth`]).
+//! * [`optimize`]: per-node exact LP maximising the worst corner scaled Jacobian, Gauss–Seidel
+//!   over colour classes ([`optimize::optimize`]).
+//! * [`QualityReport`]: the Table 1 "T-mesh Jacobian" statistics.
+
+pub mod optimize;
+pub mod pillow;
+pub mod smooth;
+pub mod virtual_hex;
+
+use glam::{DMat3, DVec3};
+
+pub use optimize::{optimize, LpModel, OptimizeConfig, OptimizeReport};
+pub use pillow::{pillow, BoundaryFace, PillowConfig, PillowEdge, PillowResult};
+pub use smooth::{smooth, SmoothConfig, SmoothReport};
+pub use virtual_hex::{ElementHanging, QualityTopology, VirtualHexes};
+
+/// A hexahedral T-mesh on dense arrays.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct HexMesh {
+    /// Node positions (physical coordinates).
+    pub positions: Vec<DVec3>,
+    /// Elements: 8 node indices in VTK hexahedron order ([`crate::math::hex`]).
+    pub hexes: Vec<[u32; 8]>,
+    /// Hanging nodes per element (T-junctions on its edges and faces); either empty (no
+    /// element has any) or one entry per element.
+    pub hanging: Vec<ElementHanging>,
+}
+
+impl HexMesh {
+    /// The uniform `n × n × n` grid of cubes of edge `h` with corner at the origin; node
+    /// `(i, j, k)` has index `i + (n+1)(j + (n+1)k)`. A fixture for tests and benchmarks.
+    pub fn grid(n: usize, h: f64) -> HexMesh {
+        let m = n + 1;
+        let id = |i: usize, j: usize, k: usize| (i + m * (j + m * k)) as u32;
+        let mut positions = Vec::with_capacity(m * m * m);
+        for k in 0..m {
+            for j in 0..m {
+                for i in 0..m {
+                    positions.push(DVec3::new(i as f64, j as f64, k as f64) * h);
+                }
+            }
+        }
+        let mut hexes = Vec::with_capacity(n * n * n);
+        for k in 0..n {
+            for j in 0..n {
+                for i in 0..n {
+                    hexes.push(crate::math::hex::CORNERS.map(|[a, b, c]| {
+                        id(i + usize::from(a), j + usize::from(b), k + usize::from(c))
+                    }));
+                }
+            }
+        }
+        HexMesh {
+            positions,
+            hexes,
+            hanging: Vec::new(),
+        }
+    }
+
+    /// Hanging nodes of element `e` (none when [`HexMesh::hanging`] is empty).
+    pub fn hanging_of(&self, e: usize) -> ElementHanging {
+        self.hanging.get(e).copied().unwrap_or_default()
+    }
+}
+
+/// How a node may move in smoothing and optimisation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum NodeMotion {
+    /// Anywhere (interior node).
+    Free,
+    /// Within a surface (boundary node): its first two frame axes span the tangent plane.
+    Surface,
+    /// Along a curve (seam node): its first frame axis is the tangent.
+    Curve,
+    /// Not at all (e.g. the 8 pillowed cube corners A'..H').
+    Fixed,
+}
+
+impl NodeMotion {
+    /// Number of free directions (3, 2, 1, 0).
+    pub fn dofs(self) -> usize {
+        match self {
+            NodeMotion::Free => 3,
+            NodeMotion::Surface => 2,
+            NodeMotion::Curve => 1,
+            NodeMotion::Fixed => 0,
+        }
+    }
+}
+
+/// Caller-supplied motion constraints of smoothing and optimisation.
+///
+/// The real implementation (the lead's stages) moves boundary nodes in the patch parameters
+/// and maps back through the §3.1 inverse map; seam nodes move along their seam. Kernels call
+/// it only for nodes whose [`NodeMotion`] is `Surface` or `Curve`.
+pub trait NodeConstraint: Sync {
+    /// How node `node` may move.
+    fn motion(&self, node: u32) -> NodeMotion;
+    /// Orthonormal frame at `pos` whose first axis is the curve tangent (`Curve`) or whose
+    /// first two axes span the tangent plane (`Surface`). Default: the identity.
+    fn frame(&self, node: u32, pos: DVec3) -> DMat3 {
+        let _ = (node, pos);
+        DMat3::IDENTITY
+    }
+    /// Maps a tangential move `from → to` back onto the surface (or seam); `None` rejects the
+    /// move. Default: `to` unchanged.
+    fn project(&self, node: u32, from: DVec3, to: DVec3) -> Option<DVec3> {
+        let _ = (node, from);
+        Some(to)
+    }
+}
+
+/// Every node free.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct AllFree;
+
+impl NodeConstraint for AllFree {
+    fn motion(&self, _node: u32) -> NodeMotion {
+        NodeMotion::Free
+    }
+}
+
+/// Nodes flagged `true` are fixed, the others free.
+#[derive(Debug, Clone, Default)]
+pub struct FixedNodes(pub Vec<bool>);
+
+impl NodeConstraint for FixedNodes {
+    fn motion(&self, node: u32) -> NodeMotion {
+        if self.0.get(node as usize).copied().unwrap_or(false) {
+            NodeMotion::Fixed
+        } else {
+            NodeMotion::Free
+        }
+    }
+}
+
+/// Errors of the quality kernels.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum QualityError {
+    /// An element or hanging node names a node that does not exist.
+    #[error("element {element} names node {node}, but there are only {n_nodes} nodes")]
+    NodeOutOfRange {
+        /// Element index.
+        element: usize,
+        /// The bad node index.
+        node: u32,
+        /// Number of nodes.
+        n_nodes: usize,
+    },
+    /// `hanging` is neither empty nor one entry per element.
+    #[error("{hanging} hanging-node entries for {elements} elements")]
+    HangingLength {
+        /// Entries given.
+        hanging: usize,
+        /// Elements.
+        elements: usize,
+    },
+    /// The positions array does not match the topology.
+    #[error("{positions} positions for a topology of {nodes} nodes")]
+    PositionsLength {
+        /// Positions given.
+        positions: usize,
+        /// Nodes expected.
+        nodes: usize,
+    },
+    /// A boundary face names a missing element or a face index ≥ 6.
+    #[error("boundary face {index} names element {hex} face {face} ({n_hexes} elements)")]
+    BadBoundaryFace {
+        /// Position in the boundary list.
+        index: usize,
+        /// Element.
+        hex: u32,
+        /// Local face.
+        face: u8,
+        /// Number of elements.
+        n_hexes: usize,
+    },
+    /// The same face is listed twice as boundary.
+    #[error("boundary face {index} (element {hex} face {face}) is listed twice")]
+    DuplicateBoundaryFace {
+        /// Position in the boundary list.
+        index: usize,
+        /// Element.
+        hex: u32,
+        /// Local face.
+        face: u8,
+    },
+    /// The incident boundary face normals of a node cancel (no inward direction).
+    #[error("boundary node {node} has no inward direction (|Σ n| = {norm:e})")]
+    DegenerateNormal {
+        /// Node.
+        node: u32,
+        /// Length of the summed unit normals.
+        norm: f64,
+    },
+    /// A configuration value is out of range.
+    #[error("{name} = {value} is out of range ({expected})")]
+    BadConfig {
+        /// Field name.
+        name: &'static str,
+        /// Value.
+        value: f64,
+        /// The allowed range in words.
+        expected: &'static str,
+    },
+}
+
+pub(crate) fn check(
+    name: &'static str,
+    value: f64,
+    ok: bool,
+    expected: &'static str,
+) -> Result<(), QualityError> {
+    if ok && value.is_finite() {
+        Ok(())
+    } else {
+        Err(QualityError::BadConfig {
+            name,
+            value,
+            expected,
+        })
+    }
+}
+
+/// Thresholds of [`QualityReport::below`].
+pub const REPORT_THRESHOLDS: [f64; 4] = [0.0, 0.1, 0.2, 0.3];
+
+/// T-mesh Jacobian statistics (paper Table 1 "T-mesh Jacobian"): the quality of an element is
+/// the worst corner scaled Jacobian over its virtual hexes.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct QualityReport {
+    /// Number of elements.
+    pub elements: usize,
+    /// Worst element quality (Table 1 "worst").
+    pub worst: f64,
+    /// Best element quality (Table 1 "best").
+    pub best: f64,
+    /// Elements with quality in `[k/10, (k+1)/10)` (the last bin includes 1).
+    pub deciles: [u64; 10],
+    /// Elements with negative quality (not in `deciles`).
+    pub negative: u64,
+    /// Elements with quality below 0, 0.1, 0.2, 0.3 ([`REPORT_THRESHOLDS`]).
+    pub below: [u64; 4],
+}
+
+impl QualityReport {
+    /// Statistics of per-element qualities.
+    pub fn from_qualities(q: &[f64]) -> QualityReport {
+        let mut r = QualityReport {
+            elements: q.len(),
+            worst: f64::INFINITY,
+            best: f64::NEG_INFINITY,
+            deciles: [0; 10],
+            negative: 0,
+            below: [0; 4],
+        };
+        for &v in q {
+            r.worst = r.worst.min(v);
+            r.best = r.best.max(v);
+            if v < 0.0 {
+                r.negative += 1;
+            } else {
+                r.deciles[((v * 10.0).floor() as usize).min(9)] += 1;
+            }
+            for (slot, &t) in r.below.iter_mut().zip(REPORT_THRESHOLDS.iter()) {
+                if v < t {
+                    *slot += 1;
+                }
+            }
+        }
+        r
+    }
+}

@@ -1,0 +1,295 @@
+//! Worst-Jacobian node optimisation (paper §3.3: "for each node we find an optimal position
+//! which maximizes the worst Jacobian"), exact per node by a small LP.
+//!
+//! For node `x` every corner of an adjacent (virtual) hex that depends on it has an affine
+//! determinant `J_k(x0 + u) = g_k · u + h_k` ([`super::virtual_hex`] proves it). With the
+//! current edge-length product `ŝ_k` as normaliser the node problem
+//! `max t  s.t. g_k · u + h_k ≥ t ŝ_k,  |u_i| ≤ δ` is solved exactly by
+//! [`crate::math::lp::max_min_ratio`] (in the node's tangent frame for `Surface`/`Curve`
+//! nodes, whose result is then mapped back by [`NodeConstraint::project`]). The true worst
+//! corner scaled Jacobian at the LP point is compared with the current one; the move is kept
+//! only if it improves by more than [`OptimizeConfig::min_gain`] (when the neighbourhood is
+//! tangled, local worst ≤ 0, the LP's own objective `min_k J_k(x)/ŝ_k` is compared instead:
+//! an inverted corner's scaled Jacobian also "improves" by stretching, which untangles
+//! nothing), otherwise the box halves
+//! (at most [`OptimizeConfig::max_shrinks`] times) — a sequential LP with trust region. The
+//! initial half-width is `δ = trust_box · ℓ`, `ℓ` the shortest moving edge at the node.
+//!
+//! Nodes are processed by colour classes ([`QualityTopology::colours`]): nodes of one class
+//! share no virtual hex, so they are optimised in parallel with results identical to any
+//! sequential order; classes run one after the other (Gauss–Seidel). Sweeps repeat until no
+//! node moves, or the mesh is untangled (worst > 0) and a sweep improves the worst element
+//! quality by less than [`OptimizeConfig::tolerance`], or [`OptimizeConfig::max_sweeps`].
+
+use glam::DVec3;
+
+use super::smooth::tangential;
+use super::{check, NodeConstraint, NodeMotion, QualityError, QualityReport, QualityTopology};
+use crate::math::lp::{max_min_ratio, RatioConstraint};
+use crate::par;
+use crate::quality::virtual_hex::corner_affine;
+
+/// Optimisation parameters.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OptimizeConfig {
+    /// Maximum sweeps over all nodes. Default 40.
+    pub max_sweeps: u32,
+    /// Stop when a sweep improves the worst element quality by less than this. Default 1e-4.
+    pub tolerance: f64,
+    /// Initial trust-box half-width as a fraction of the shortest moving edge at the node.
+    /// Default 0.25 (keeps the frozen normaliser ŝ within a factor ≈ 2 of the truth).
+    pub trust_box: f64,
+    /// Box halvings per node and sweep before giving up. Default 4.
+    pub max_shrinks: u32,
+    /// Minimum improvement of a node's local worst scaled Jacobian for a move to be kept.
+    /// Default 1e-9 (rounding level; prevents ping-pong between equal optima).
+    pub min_gain: f64,
+    /// LP model of untangled neighbourhoods (tangled ones always use
+    /// [`LpModel::FrozenNormaliser`]). Default [`LpModel::Linearised`].
+    pub model: LpModel,
+}
+
+/// Which LP a node solves when its neighbourhood is untangled.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LpModel {
+    /// `max t s.t. J_k(x) ≥ t ŝ_k`: exact determinants, normalisers frozen at the current
+    /// edge-length products. Exact for untangling; as a quality model it favours stretched
+    /// corners, so its fixed point is not the max–min of the true scaled Jacobian.
+    FrozenNormaliser,
+    /// `max t s.t. J_s,k(x0) + ∇J_s,k · (x − x0) ≥ t`: the first-order model of the true
+    /// scaled Jacobians (∇J_s = g/ŝ − J_s Σ β_i e_i/|e_i|², exact g); with the trust box this
+    /// is a standard sequential LP for the minimax and converges to a stationary point of the
+    /// true worst scaled Jacobian.
+    Linearised,
+}
+
+impl OptimizeConfig {
+    /// The defaults (see the field docs).
+    pub fn paper_defaults() -> Self {
+        OptimizeConfig {
+            max_sweeps: 40,
+            tolerance: 1e-4,
+            trust_box: 0.25,
+            max_shrinks: 4,
+            min_gain: 1e-9,
+            model: LpModel::Linearised,
+        }
+    }
+
+    /// Checks the ranges.
+    pub fn validate(&self) -> Result<(), QualityError> {
+        check(
+            "optimize.tolerance",
+            self.tolerance,
+            self.tolerance >= 0.0,
+            "tolerance >= 0",
+        )?;
+        check(
+            "optimize.trust_box",
+            self.trust_box,
+            self.trust_box > 0.0 && self.trust_box <= 1.0,
+            "0 < trust_box <= 1",
+        )?;
+        check(
+            "optimize.min_gain",
+            self.min_gain,
+            self.min_gain >= 0.0,
+            "min_gain >= 0",
+        )?;
+        check(
+            "optimize.max_shrinks",
+            f64::from(self.max_shrinks),
+            self.max_shrinks <= 30,
+            "at most 30",
+        )
+    }
+}
+
+/// What the optimiser did.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct OptimizeReport {
+    /// Statistics before.
+    pub before: QualityReport,
+    /// Statistics after.
+    pub after: QualityReport,
+    /// Sweeps run.
+    pub sweeps: u32,
+    /// Worst element quality after each sweep.
+    pub worst_per_sweep: Vec<f64>,
+    /// Node moves kept.
+    pub accepted: u64,
+    /// LPs solved.
+    pub lp_solves: u64,
+    /// LPs the solver gave up on (numerically singular basis); the node stays.
+    pub lp_failures: u64,
+}
+
+#[derive(Default, Clone, Copy)]
+struct NodeOutcome {
+    moved_to: Option<DVec3>,
+    solves: u32,
+    failures: u32,
+}
+
+/// One node's sequential-LP step (module docs).
+fn optimise_node<C: NodeConstraint + ?Sized>(
+    topo: &QualityTopology,
+    pos: &[DVec3],
+    node: u32,
+    constraint: &C,
+    cfg: &OptimizeConfig,
+) -> NodeOutcome {
+    let mut out = NodeOutcome::default();
+    let motion = constraint.motion(node);
+    if motion == NodeMotion::Fixed {
+        return out;
+    }
+    let x0 = pos[node as usize];
+    let frame = match motion {
+        NodeMotion::Free => glam::DMat3::IDENTITY,
+        _ => constraint.frame(node, x0),
+    };
+    // Per dependent corner: exact determinant gradient g, value h, length product s, and the
+    // first-order gradient of the scaled Jacobian.
+    let mut corners: Vec<(DVec3, f64, f64, DVec3)> = Vec::new();
+    let mut ell = f64::INFINITY;
+    topo.for_each_dependent_corner(pos, node, |e, beta| {
+        let (g, h) = corner_affine(e, beta);
+        let lens = e.map(DVec3::length);
+        for i in 0..3 {
+            if beta[i] != 0.0 {
+                ell = ell.min(lens[i]);
+            }
+        }
+        corners.push((g, h, lens[0] * lens[1] * lens[2], {
+            let mut dlog = DVec3::ZERO;
+            for i in 0..3 {
+                if beta[i] != 0.0 && lens[i] > 0.0 {
+                    dlog += beta[i] * e[i] / (lens[i] * lens[i]);
+                }
+            }
+            dlog
+        }));
+    });
+    if corners.is_empty() || !(ell > 0.0 && ell.is_finite()) {
+        return out;
+    }
+    let floor = (1e-6 * ell).powi(3);
+    for c in &mut corners {
+        c.2 = c.2.max(floor);
+    }
+    let before = topo.local_worst(pos, node, x0);
+    let tangled = before <= 0.0;
+    let ft = frame.transpose();
+    let cons: Vec<RatioConstraint> = corners
+        .iter()
+        .map(|&(g, h, s, dlog)| {
+            if tangled || cfg.model == LpModel::FrozenNormaliser {
+                RatioConstraint { g: ft * g, h, s }
+            } else {
+                // J_s(x0 + u) ≈ J + u · (g/s − J ∇log s).
+                let j = h / s;
+                RatioConstraint {
+                    g: ft * (g / s - j * dlog),
+                    h: j,
+                    s: 1.0,
+                }
+            }
+        })
+        .collect();
+    // Tangled neighbourhoods are judged by the normalised determinants (exact for any x since
+    // J_k is affine): an inverted corner's scaled Jacobian also "improves" by stretching,
+    // which untangles nothing.
+    let model = |x: DVec3| {
+        corners
+            .iter()
+            .map(|&(g, h, s, _)| (g.dot(x - x0) + h) / s)
+            .fold(f64::INFINITY, f64::min)
+    };
+    let model_before = model(x0);
+    let mut delta = cfg.trust_box * ell;
+    for _ in 0..=cfg.max_shrinks {
+        let w = match motion {
+            NodeMotion::Free => DVec3::splat(delta),
+            NodeMotion::Surface => DVec3::new(delta, delta, 0.0),
+            NodeMotion::Curve => DVec3::new(delta, 0.0, 0.0),
+            NodeMotion::Fixed => DVec3::ZERO,
+        };
+        out.solves += 1;
+        let Ok(sol) = max_min_ratio(&cons, DVec3::ZERO, w) else {
+            out.failures += 1;
+            return out;
+        };
+        let d = tangential(constraint, motion, node, x0, frame * sol.x);
+        let x = if motion == NodeMotion::Free {
+            Some(x0 + d)
+        } else {
+            constraint.project(node, x0, x0 + d)
+        };
+        if let Some(x) = x.filter(|x| x.is_finite() && *x != x0) {
+            let better = if tangled {
+                model(x) > model_before + cfg.min_gain
+            } else {
+                topo.local_worst(pos, node, x) > before + cfg.min_gain
+            };
+            if better {
+                out.moved_to = Some(x);
+                return out;
+            }
+        }
+        delta *= 0.5;
+    }
+    out
+}
+
+/// Optimises `pos` in place (module docs).
+pub fn optimize<C: NodeConstraint + ?Sized>(
+    topo: &QualityTopology,
+    pos: &mut [DVec3],
+    constraint: &C,
+    cfg: &OptimizeConfig,
+) -> Result<OptimizeReport, QualityError> {
+    cfg.validate()?;
+    topo.check_positions(pos)?;
+    let before = topo.vhex.report(pos);
+    let mut report = OptimizeReport {
+        before: before.clone(),
+        after: before.clone(),
+        sweeps: 0,
+        worst_per_sweep: Vec::new(),
+        accepted: 0,
+        lp_solves: 0,
+        lp_failures: 0,
+    };
+    let mut worst = before.worst;
+    for _ in 0..cfg.max_sweeps {
+        let accepted_before = report.accepted;
+        for class in &topo.colours {
+            let cur: &[DVec3] = pos;
+            let outcomes = par::map(class, |&node| {
+                optimise_node(topo, cur, node, constraint, cfg)
+            });
+            for (&node, o) in class.iter().zip(&outcomes) {
+                report.lp_solves += u64::from(o.solves);
+                report.lp_failures += u64::from(o.failures);
+                if let Some(x) = o.moved_to {
+                    pos[node as usize] = x;
+                    report.accepted += 1;
+                }
+            }
+        }
+        report.sweeps += 1;
+        let now = topo.worst(pos);
+        report.worst_per_sweep.push(now);
+        let gain = now - worst;
+        worst = worst.max(now);
+        let tangled = now <= 0.0;
+        if report.accepted == accepted_before || (!tangled && gain < cfg.tolerance) {
+            break;
+        }
+    }
+    report.after = topo.vhex.report(pos);
+    Ok(report)
+}
