@@ -4,8 +4,10 @@
 //! At corner `c` with right-handed edge-neighbours `[n1, n2, n3]` ([`CORNER_NEIGHBOURS`]) the
 //! trilinear Jacobian matrix has the columns `e_i = p(n_i) − p(c)` (up to the positive factor
 //! of the reference-cube size), so `J = det[e1, e2, e3]` and
-//! `J_s = J / (|e1| |e2| |e3|)` ∈ [−1, 1]. A corner with a zero-length edge has `J_s = 0`
-//! (Verdict's convention for degenerate corners).
+//! `J_s = J / (|e1| |e2| |e3|)` ∈ [−1, 1]. A corner with a zero-length edge has `J_s = −1`:
+//! a collapsed corner is as invalid as an inverted one (Verdict returns 0 there, which would
+//! let a quality guard that only rejects negative values accept collapsing nodes onto each
+//! other — measured in the optimiser).
 
 use glam::DVec3;
 
@@ -16,13 +18,14 @@ pub fn det3(e1: DVec3, e2: DVec3, e3: DVec3) -> f64 {
     e1.dot(e2.cross(e3))
 }
 
-/// Scaled Jacobian of three edge vectors: `det / (|e1||e2||e3|)`, 0 when an edge is degenerate.
+/// Scaled Jacobian of three edge vectors: `det / (|e1||e2||e3|)` (computed as Verdict does,
+/// `det / sqrt(|e1|²|e2|²|e3|²)`), −1 when an edge is degenerate.
 pub fn scaled_from_edges(e1: DVec3, e2: DVec3, e3: DVec3) -> f64 {
-    let s = e1.length() * e2.length() * e3.length();
-    if s <= f64::MIN_POSITIVE {
-        return 0.0;
+    let s2 = e1.length_squared() * e2.length_squared() * e3.length_squared();
+    if s2 <= f64::MIN_POSITIVE {
+        return -1.0;
     }
-    (det3(e1, e2, e3) / s).clamp(-1.0, 1.0)
+    (det3(e1, e2, e3) / s2.sqrt()).clamp(-1.0, 1.0)
 }
 
 /// The three edge vectors leaving corner `c` in right-handed order.
@@ -75,10 +78,10 @@ mod tests {
     }
 
     #[test]
-    fn degenerate_corner_is_zero() {
+    fn degenerate_corner_is_minus_one() {
         let mut p = unit();
         p[1] = p[0];
-        assert_eq!(corner_scaled_jacobian(&p, 0), 0.0);
+        assert_eq!(corner_scaled_jacobian(&p, 0), -1.0);
     }
 
     #[test]

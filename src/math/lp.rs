@@ -6,9 +6,11 @@
 //! The optimum is `max_x min_k (g_k·x + h_k)/s_k` over the box, attained at a vertex.
 //!
 //! Method: the primal simplex method in inequality form on the ≤ 4 remaining variables
-//! (active-set form). A basis is a set of `n` tight rows with a non-singular matrix; the vertex
-//! is recomputed from its rows after every pivot (no drift). The start is the box corner
-//! `x = c − w` with `t` at its feasible maximum there. Entering and leaving rows follow
+//! (active-set form). A basis is a set of `n` tight rows with a non-singular matrix, kept as
+//! an explicit inverse (product-form update, refactored every 16 pivots); the vertex is
+//! recomputed from the inverse and the basis rows after every pivot. The start is the box
+//! corner towards the gradient of the constraint binding at the centre, with `t` at its
+//! feasible maximum there. Entering and leaving rows follow
 //! Bland's rule (smallest index among the improving multipliers, smallest index among the
 //! minimum ratios), so the method terminates on degenerate problems; it is deterministic and
 //! its cost per pivot is `O(m)`.
@@ -129,6 +131,21 @@ fn solve(a: &[Row; N], b: &[f64; N], n: usize) -> Option<[f64; N]> {
     Some(z)
 }
 
+/// Inverse of an `n × n` matrix (`n ≤ 4`) by Gauss–Jordan elimination with partial
+/// pivoting; `None` when singular at the scale of [`solve`].
+fn invert(a: &[Row; N], n: usize) -> Option<[Row; N]> {
+    let mut inv = [[0.0; N]; N];
+    for j in 0..n {
+        let mut e = [0.0; N];
+        e[j] = 1.0;
+        let c = solve(a, &e, n)?;
+        for i in 0..n {
+            inv[i][j] = c[i];
+        }
+    }
+    Some(inv)
+}
+
 fn dot(a: &Row, b: &[f64; N], n: usize) -> f64 {
     (0..n).map(|i| a[i] * b[i]).fold(0.0, |s, v| s + v)
 }
@@ -188,50 +205,53 @@ pub fn max_min_ratio(
         lo[j] = -1.0;
         rows.push((lo, half_width[i]));
     }
-    // Start: the lower box corner, t at its maximum there.
+    // Start: the box corner towards the gradient of the constraint binding at the centre
+    // (usually a few pivots from the optimum), t at its maximum there.
+    let k0 = (0..m)
+        .min_by(|&p, &q| (rows[p].1 / rows[p].0[nf]).total_cmp(&(rows[q].1 / rows[q].0[nf])))
+        .expect("invariant: m > 0");
     let mut z = [0.0; N];
+    let mut active = [0usize; N];
     for (j, &i) in free.iter().enumerate() {
-        z[j] = -half_width[i];
+        // Row k0 holds −g: a non-positive entry means g_j ≥ 0, so go up.
+        if rows[k0].0[j] <= 0.0 {
+            z[j] = half_width[i];
+            active[j] = m + 2 * j;
+        } else {
+            z[j] = -half_width[i];
+            active[j] = m + 2 * j + 1;
+        }
     }
     let mut best = (f64::INFINITY, 0usize);
     for (k, (a, b)) in rows.iter().take(m).enumerate() {
-        let mut az = 0.0;
-        for j in 0..nf {
-            az += a[j] * z[j];
-        }
-        let t = (b - az) / a[nf];
+        let t = (b - dot(a, &z, nf)) / a[nf];
         if t < best.0 {
             best = (t, k);
         }
     }
     z[nf] = best.0;
-    let mut active = [0usize; N];
-    for j in 0..nf {
-        active[j] = m + 2 * j + 1;
-    }
     active[nf] = best.1;
 
-    let mut obj = [0.0; N];
-    obj[nf] = 1.0;
+    let norms: Vec<f64> = rows.iter().map(|(a, _)| norm(a, n)).collect();
     let max_pivots = 64 * (rows.len() as u32 + 4);
     let mut pivots = 0u32;
-    loop {
+    // Explicit basis inverse C (B C = I): multipliers are row nf of C, the edge direction
+    // leaving row r is −(column r), the vertex is C b_B. Product-form updates, refactored
+    // every 16 pivots.
+    let basis_of = |active: &[usize; N]| {
         let mut basis = [[0.0; N]; N];
-        let mut basis_t = [[0.0; N]; N];
         for (r, &i) in active.iter().take(n).enumerate() {
             basis[r] = rows[i].0;
-            for c in 0..n {
-                basis_t[c][r] = rows[i].0[c];
-            }
         }
-        let lambda = solve(&basis_t, &obj, n).ok_or(LpError::Singular { pivots })?;
+        basis
+    };
+    let mut inv = invert(&basis_of(&active), n).ok_or(LpError::Singular { pivots })?;
+    loop {
         // Bland: the improving active row with the smallest index.
         let mut leave: Option<usize> = None;
         for r in 0..n {
             let i = active[r];
-            if lambda[r] * norm(&rows[i].0, n) < -1e-12
-                && leave.is_none_or(|l: usize| i < active[l])
-            {
+            if inv[nf][r] * norms[i] < -1e-12 && leave.is_none_or(|l: usize| i < active[l]) {
                 leave = Some(r);
             }
         }
@@ -239,9 +259,10 @@ pub fn max_min_ratio(
         if pivots >= max_pivots {
             return Err(LpError::PivotLimit { pivots });
         }
-        let mut rhs = [0.0; N];
-        rhs[r_out] = -1.0;
-        let d = solve(&basis, &rhs, n).ok_or(LpError::Singular { pivots })?;
+        let mut d = [0.0; N];
+        for i in 0..n {
+            d[i] = -inv[i][r_out];
+        }
         let dn = norm(&d, n);
         let mut enter: Option<(f64, usize)> = None;
         for (i, (a, b)) in rows.iter().enumerate() {
@@ -249,7 +270,7 @@ pub fn max_min_ratio(
                 continue;
             }
             let ad = dot(a, &d, n);
-            if ad <= 1e-12 * norm(a, n) * dn {
+            if ad <= 1e-12 * norms[i] * dn {
                 continue;
             }
             let step = ((b - dot(a, &z, n)) / ad).max(0.0);
@@ -263,13 +284,32 @@ pub fn max_min_ratio(
         let (_, i_in) = enter.ok_or(LpError::Singular { pivots })?;
         active[r_out] = i_in;
         pivots += 1;
-        let mut basis = [[0.0; N]; N];
+        if pivots % 16 == 0 {
+            inv = invert(&basis_of(&active), n).ok_or(LpError::Singular { pivots })?;
+        } else {
+            let a = &rows[i_in].0;
+            let col = |inv: &[Row; N], j: usize| -> [f64; N] { std::array::from_fn(|i| inv[i][j]) };
+            let alpha = dot(a, &col(&inv, r_out), n);
+            for i in 0..n {
+                inv[i][r_out] /= alpha;
+            }
+            let cr = col(&inv, r_out);
+            for j in 0..n {
+                if j != r_out {
+                    let f = dot(a, &col(&inv, j), n);
+                    for i in 0..n {
+                        inv[i][j] -= f * cr[i];
+                    }
+                }
+            }
+        }
         let mut bb = [0.0; N];
         for (r, &i) in active.iter().take(n).enumerate() {
-            basis[r] = rows[i].0;
             bb[r] = rows[i].1;
         }
-        z = solve(&basis, &bb, n).ok_or(LpError::Singular { pivots })?;
+        for i in 0..n {
+            z[i] = dot(&inv[i], &bb, n);
+        }
     }
     let mut x = center;
     for (j, &i) in free.iter().enumerate() {

@@ -8,18 +8,30 @@
 //! [`crate::math::lp::max_min_ratio`] (in the node's tangent frame for `Surface`/`Curve`
 //! nodes, whose result is then mapped back by [`NodeConstraint::project`]). The true worst
 //! corner scaled Jacobian at the LP point is compared with the current one; the move is kept
-//! only if it improves by more than [`OptimizeConfig::min_gain`] (when the neighbourhood is
-//! tangled, local worst ≤ 0, the LP's own objective `min_k J_k(x)/ŝ_k` is compared instead:
-//! an inverted corner's scaled Jacobian also "improves" by stretching, which untangles
-//! nothing), otherwise the box halves
+//! only if it improves by more than [`OptimizeConfig::min_gain`], otherwise the box halves
 //! (at most [`OptimizeConfig::max_shrinks`] times) — a sequential LP with trust region. The
 //! initial half-width is `δ = trust_box · ℓ`, `ℓ` the shortest moving edge at the node.
 //!
+//! Two refinements, both measured on perturbed grids:
+//! * untangled neighbourhoods use by default the first-order model of the true scaled
+//!   Jacobians ([`LpModel::Linearised`]) instead of frozen normalisers
+//!   ([`LpModel::FrozenNormaliser`], the literal form above), whose fixed point is not the
+//!   true max–min;
+//! * tangled neighbourhoods (local worst ≤ 0) solve the literal frozen-normaliser LP, with the
+//!   trust box scaled by the *mean* moving edge length (with the shortest one, steps shrink
+//!   with a collapsing edge and the corner converges to det → 0⁻ instead of flipping), and
+//!   also accept a move that improves the LP objective `min_k J_k(x)/ŝ_k` while not lowering
+//!   the true local worst (the true worst alone stalls where an inverted corner "improves" by
+//!   stretching; accepting on the LP objective alone let the global worst jump to −0.9).
+//!   A common normaliser `L³` (max–min determinant) was tried and untangled less.
+//!
 //! Nodes are processed by colour classes ([`QualityTopology::colours`]): nodes of one class
 //! share no virtual hex, so they are optimised in parallel with results identical to any
-//! sequential order; classes run one after the other (Gauss–Seidel). Sweeps repeat until no
-//! node moves, or the mesh is untangled (worst > 0) and a sweep improves the worst element
-//! quality by less than [`OptimizeConfig::tolerance`], or [`OptimizeConfig::max_sweeps`].
+//! sequential order; classes run one after the other (Gauss–Seidel). A node is skipped while
+//! nothing in its neighbourhood moved since its last failed attempt (its LP would be the
+//! same). Sweeps repeat until no node moves, or the mesh is untangled (worst > 0) and the
+//! worst element quality improved by less than [`OptimizeConfig::tolerance`] over the last
+//! [`OptimizeConfig::patience`] sweeps, or [`OptimizeConfig::max_sweeps`].
 
 use glam::DVec3;
 
@@ -33,10 +45,20 @@ use crate::quality::virtual_hex::corner_affine;
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct OptimizeConfig {
-    /// Maximum sweeps over all nodes. Default 40.
+    /// Maximum sweeps over all nodes. Default 100 (badly tangled perturbed grids still
+    /// improved after 40).
     pub max_sweeps: u32,
-    /// Stop when a sweep improves the worst element quality by less than this. Default 1e-4.
+    /// Stop (once untangled) when the worst element quality improved by less than this over
+    /// the last [`OptimizeConfig::patience`] sweeps. Default 1e-4.
     pub tolerance: f64,
+    /// Sweeps over which [`OptimizeConfig::tolerance`] is measured. Default 3 (the worst
+    /// element often waits a sweep for its neighbours to move).
+    pub patience: u32,
+    /// Successful sequential-LP steps per node and sweep (each re-linearised where the last
+    /// one ended). Default 1: greedy full per-node optimisation stalls the non-smooth
+    /// max–min (nodes settle on kinks their neighbours cannot leave); single trust-box steps
+    /// reached higher worst values on perturbed grids.
+    pub node_steps: u32,
     /// Initial trust-box half-width as a fraction of the shortest moving edge at the node.
     /// Default 0.25 (keeps the frozen normaliser ŝ within a factor ≈ 2 of the truth).
     pub trust_box: f64,
@@ -69,8 +91,10 @@ impl OptimizeConfig {
     /// The defaults (see the field docs).
     pub fn paper_defaults() -> Self {
         OptimizeConfig {
-            max_sweeps: 40,
+            max_sweeps: 100,
             tolerance: 1e-4,
+            patience: 3,
+            node_steps: 1,
             trust_box: 0.25,
             max_shrinks: 4,
             min_gain: 1e-9,
@@ -133,11 +157,12 @@ struct NodeOutcome {
     failures: u32,
 }
 
-/// One node's sequential-LP step (module docs).
-fn optimise_node<C: NodeConstraint + ?Sized>(
+/// One sequential-LP step of one node (module docs).
+fn node_step<C: NodeConstraint + ?Sized>(
     topo: &QualityTopology,
     pos: &[DVec3],
     node: u32,
+    x0: DVec3,
     constraint: &C,
     cfg: &OptimizeConfig,
 ) -> NodeOutcome {
@@ -146,7 +171,6 @@ fn optimise_node<C: NodeConstraint + ?Sized>(
     if motion == NodeMotion::Fixed {
         return out;
     }
-    let x0 = pos[node as usize];
     let frame = match motion {
         NodeMotion::Free => glam::DMat3::IDENTITY,
         _ => constraint.frame(node, x0),
@@ -155,12 +179,15 @@ fn optimise_node<C: NodeConstraint + ?Sized>(
     // first-order gradient of the scaled Jacobian.
     let mut corners: Vec<(DVec3, f64, f64, DVec3)> = Vec::new();
     let mut ell = f64::INFINITY;
-    topo.for_each_dependent_corner(pos, node, |e, beta| {
+    let (mut len_sum, mut len_count) = (0.0, 0u32);
+    topo.for_each_dependent_corner(pos, node, x0, |e, beta| {
         let (g, h) = corner_affine(e, beta);
         let lens = e.map(DVec3::length);
         for i in 0..3 {
             if beta[i] != 0.0 {
                 ell = ell.min(lens[i]);
+                len_sum += lens[i];
+                len_count += 1;
             }
         }
         corners.push((g, h, lens[0] * lens[1] * lens[2], {
@@ -182,6 +209,7 @@ fn optimise_node<C: NodeConstraint + ?Sized>(
     }
     let before = topo.local_worst(pos, node, x0);
     let tangled = before <= 0.0;
+    let mean_len = len_sum / f64::from(len_count.max(1));
     let ft = frame.transpose();
     let cons: Vec<RatioConstraint> = corners
         .iter()
@@ -199,9 +227,7 @@ fn optimise_node<C: NodeConstraint + ?Sized>(
             }
         })
         .collect();
-    // Tangled neighbourhoods are judged by the normalised determinants (exact for any x since
-    // J_k is affine): an inverted corner's scaled Jacobian also "improves" by stretching,
-    // which untangles nothing.
+    // The LP's own objective, exact for any x since J_k is affine (module docs).
     let model = |x: DVec3| {
         corners
             .iter()
@@ -209,7 +235,7 @@ fn optimise_node<C: NodeConstraint + ?Sized>(
             .fold(f64::INFINITY, f64::min)
     };
     let model_before = model(x0);
-    let mut delta = cfg.trust_box * ell;
+    let mut delta = cfg.trust_box * if tangled { mean_len } else { ell };
     for _ in 0..=cfg.max_shrinks {
         let w = match motion {
             NodeMotion::Free => DVec3::splat(delta),
@@ -229,11 +255,9 @@ fn optimise_node<C: NodeConstraint + ?Sized>(
             constraint.project(node, x0, x0 + d)
         };
         if let Some(x) = x.filter(|x| x.is_finite() && *x != x0) {
-            let better = if tangled {
-                model(x) > model_before + cfg.min_gain
-            } else {
-                topo.local_worst(pos, node, x) > before + cfg.min_gain
-            };
+            let after = topo.local_worst(pos, node, x);
+            let better = after > before + cfg.min_gain
+                || (tangled && after >= before && model(x) > model_before + cfg.min_gain);
             if better {
                 out.moved_to = Some(x);
                 return out;
@@ -242,6 +266,28 @@ fn optimise_node<C: NodeConstraint + ?Sized>(
         delta *= 0.5;
     }
     out
+}
+
+/// Up to [`OptimizeConfig::node_steps`] successful steps of one node, each re-linearised at
+/// the point the previous one reached.
+fn optimise_node<C: NodeConstraint + ?Sized>(
+    topo: &QualityTopology,
+    pos: &[DVec3],
+    node: u32,
+    constraint: &C,
+    cfg: &OptimizeConfig,
+) -> NodeOutcome {
+    let mut total = NodeOutcome::default();
+    let mut x = pos[node as usize];
+    for _ in 0..cfg.node_steps.max(1) {
+        let o = node_step(topo, pos, node, x, constraint, cfg);
+        total.solves += o.solves;
+        total.failures += o.failures;
+        let Some(y) = o.moved_to else { break };
+        total.moved_to = Some(y);
+        x = y;
+    }
+    total
 }
 
 /// Optimises `pos` in place (module docs).
@@ -263,30 +309,47 @@ pub fn optimize<C: NodeConstraint + ?Sized>(
         lp_solves: 0,
         lp_failures: 0,
     };
-    let mut worst = before.worst;
+    // A node is active when its neighbourhood changed since its last attempt; an inactive
+    // node would solve the same problem again and fail again.
+    let mut active = vec![true; topo.n_nodes];
+    let mut history = vec![before.worst];
     for _ in 0..cfg.max_sweeps {
         let accepted_before = report.accepted;
         for class in &topo.colours {
+            let todo: Vec<u32> = class
+                .iter()
+                .copied()
+                .filter(|&n| active[n as usize])
+                .collect();
             let cur: &[DVec3] = pos;
-            let outcomes = par::map(class, |&node| {
+            let outcomes = par::map(&todo, |&node| {
                 optimise_node(topo, cur, node, constraint, cfg)
             });
-            for (&node, o) in class.iter().zip(&outcomes) {
+            for &node in &todo {
+                active[node as usize] = false;
+            }
+            for (&node, o) in todo.iter().zip(&outcomes) {
                 report.lp_solves += u64::from(o.solves);
                 report.lp_failures += u64::from(o.failures);
                 if let Some(x) = o.moved_to {
                     pos[node as usize] = x;
                     report.accepted += 1;
+                    for &v in topo.node_vhexes(node) {
+                        for other in topo.vhex.nodes(v as usize) {
+                            active[other as usize] = true;
+                        }
+                    }
                 }
             }
         }
         report.sweeps += 1;
         let now = topo.worst(pos);
         report.worst_per_sweep.push(now);
-        let gain = now - worst;
-        worst = worst.max(now);
-        let tangled = now <= 0.0;
-        if report.accepted == accepted_before || (!tangled && gain < cfg.tolerance) {
+        history.push(now);
+        let window = cfg.patience.max(1) as usize;
+        let stalled =
+            history.len() > window && now - history[history.len() - 1 - window] < cfg.tolerance;
+        if report.accepted == accepted_before || (now > 0.0 && stalled) {
             break;
         }
     }

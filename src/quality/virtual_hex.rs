@@ -496,17 +496,18 @@ impl QualityTopology {
         worst
     }
 
-    /// Visits every corner of the virtual hexes around `node` that depends on it: the three
-    /// current edge vectors and `β` (module docs).
+    /// Visits every corner of the virtual hexes around `node` that depends on it, with `node`
+    /// at `x`: the three edge vectors and `β` (module docs).
     pub fn for_each_dependent_corner(
         &self,
         pos: &[DVec3],
         node: u32,
+        x: DVec3,
         mut f: impl FnMut([DVec3; 3], [f64; 3]),
     ) {
         for &v in self.node_vhexes(node) {
             let v = v as usize;
-            let p = self.vhex.positions(v, pos);
+            let p = self.vhex.positions_with(v, pos, node, x);
             let w = self.vhex.weights(v, node);
             for c in 0..8 {
                 let nb = CORNER_NEIGHBOURS[c];
