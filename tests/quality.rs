@@ -429,6 +429,39 @@ fn pillowed_grid_quality_with_sliding_boundary() {
     );
 }
 
+#[test]
+fn pillowed_perturbed_grids_reach_a_good_worst_jacobian() {
+    // Pillowed 8³ grids, old nodes perturbed by ±0.3 h (tangled), copies fixed on the box.
+    // 1/√3 ≈ 0.577 is the best possible worst value: at a fixed box corner A' the pillow hex
+    // has two box edges and the edge to A.
+    for seed in [11u64, 12, 13] {
+        let n = 8;
+        let mesh = HexMesh::grid(n, 1.0);
+        let boundary = conforming_boundary_faces(&mesh.hexes);
+        let r = pillow(&mesh, &boundary, &PillowConfig::paper_defaults()).expect("pillows");
+        let topo = QualityTopology::from_mesh(&r.mesh).expect("valid");
+        let mut pos = r.mesh.positions.clone();
+        let n_old = mesh.positions.len();
+        let mut rng = Rng(seed);
+        for p in pos.iter_mut().take(n_old) {
+            *p += DVec3::new(rng.sym(0.3), rng.sym(0.3), rng.sym(0.3));
+        }
+        let fixed = FixedNodes((0..pos.len()).map(|i| i >= n_old).collect());
+        let start = topo.vhex.report(&pos);
+        let s = smooth(&topo, &mut pos, &fixed, &SmoothConfig::paper_defaults()).expect("smooth");
+        let o =
+            optimize(&topo, &mut pos, &fixed, &OptimizeConfig::paper_defaults()).expect("optimise");
+        eprintln!(
+            "pillowed 8³ seed {seed}: start {:.4} ({} negative), smooth {:.4}, optimise {:.4} in {} sweeps; deciles {:?}",
+            start.worst, start.negative, s.worst_after, o.after.worst, o.sweeps, o.after.deciles
+        );
+        assert!(start.negative > 0);
+        assert_eq!(o.after.negative, 0);
+        assert!(o.after.worst > 0.4, "seed {seed}: {:?}", o.after);
+        assert!(o.after.worst <= 1.0 / 3f64.sqrt() + 1e-9);
+    }
+}
+
 fn pipeline(n: usize) -> Vec<DVec3> {
     let (mesh, _) = perturbed_grid(n, 0.3, 9);
     let boundary = conforming_boundary_faces(&mesh.hexes);

@@ -520,6 +520,11 @@ impl QualityTopology {
         }
     }
 
+    /// Worst corner scaled Jacobian of every virtual hex (parallel).
+    pub fn vhex_minima(&self, pos: &[DVec3]) -> Vec<f64> {
+        par::map_range(self.vhex.len(), |v| self.vhex.min_scaled_jacobian(v, pos))
+    }
+
     /// Worst element quality at `pos` (min over [`VirtualHexes::element_qualities`]).
     pub fn worst(&self, pos: &[DVec3]) -> f64 {
         self.vhex
