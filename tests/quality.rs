@@ -508,3 +508,53 @@ fn configs_validate() {
     let min = min_scaled_jacobian(&cube.hexes[0].map(|n| cube.positions[n as usize]));
     assert_eq!(min, 1.0);
 }
+
+#[test]
+fn pillow_shrinks_a_move_that_would_invert() {
+    // One unit cube: the 8 corners move along (±1,±1,±1)/√3 by κ = 0.9, i.e. 0.52 per
+    // coordinate, past the centre; one halving makes everything valid again.
+    let mesh = HexMesh::grid(1, 1.0);
+    let boundary = conforming_boundary_faces(&mesh.hexes);
+    let cfg = PillowConfig {
+        kappa: 0.9,
+        ..PillowConfig::paper_defaults()
+    };
+    let r = pillow(&mesh, &boundary, &cfg).expect("pillows");
+    assert_eq!(r.shrink_rounds, 1);
+    assert_eq!(r.min_offset_fraction, 0.5);
+    assert_eq!(r.inverted, 0);
+    let topo = QualityTopology::from_mesh(&r.mesh).expect("valid");
+    assert!(all_positive(&topo, &r.mesh.positions) > 0.0);
+    // The old cube shrank about its centre by 2 · 0.45/√3 per side.
+    let p0 = r.mesh.positions[0];
+    assert!(
+        (p0 - DVec3::splat(0.45 / 3f64.sqrt())).length() < 1e-12,
+        "{p0}"
+    );
+}
+
+#[test]
+fn pillow_rejects_bad_boundary_lists() {
+    let mesh = HexMesh::grid(2, 1.0);
+    let mut boundary = conforming_boundary_faces(&mesh.hexes);
+    boundary.push(boundary[3]);
+    let cfg = PillowConfig::paper_defaults();
+    assert!(matches!(
+        pillow(&mesh, &boundary, &cfg),
+        Err(tsolid::quality::QualityError::DuplicateBoundaryFace { .. })
+    ));
+    let bad = [BoundaryFace { hex: 8, face: 0 }];
+    assert!(matches!(
+        pillow(&mesh, &bad, &cfg),
+        Err(tsolid::quality::QualityError::BadBoundaryFace { hex: 8, .. })
+    ));
+}
+
+#[test]
+fn report_bins_and_thresholds() {
+    let r = tsolid::quality::QualityReport::from_qualities(&[-0.5, 0.05, 0.15, 0.25, 0.95, 1.0]);
+    assert_eq!(r.negative, 1);
+    assert_eq!(r.deciles, [1, 1, 1, 0, 0, 0, 0, 0, 0, 2]);
+    assert_eq!(r.below, [1, 2, 3, 4]);
+    assert_eq!((r.worst, r.best), (-0.5, 1.0));
+}

@@ -37,6 +37,7 @@ use glam::DVec3;
 
 use super::smooth::tangential;
 use super::{check, NodeConstraint, NodeMotion, QualityError, QualityReport, QualityTopology};
+use crate::math::jacobian::scaled_from_edges;
 use crate::math::lp::{max_min_ratio, RatioConstraint};
 use crate::par;
 use crate::quality::virtual_hex::corner_affine;
@@ -180,7 +181,10 @@ fn node_step<C: NodeConstraint + ?Sized>(
     let mut corners: Vec<(DVec3, f64, f64, DVec3)> = Vec::new();
     let mut ell = f64::INFINITY;
     let (mut len_sum, mut len_count) = (0.0, 0u32);
+    // The current local worst (equal to `topo.local_worst(pos, node, x0)`: same corners).
+    let mut before = f64::INFINITY;
     topo.for_each_dependent_corner(pos, node, x0, |e, beta| {
+        before = before.min(scaled_from_edges(e[0], e[1], e[2]));
         let (g, h) = corner_affine(e, beta);
         let lens = e.map(DVec3::length);
         for i in 0..3 {
@@ -207,7 +211,7 @@ fn node_step<C: NodeConstraint + ?Sized>(
     for c in &mut corners {
         c.2 = c.2.max(floor);
     }
-    let before = topo.local_worst(pos, node, x0);
+    debug_assert_eq!(before, topo.local_worst(pos, node, x0));
     let tangled = before <= 0.0;
     let mean_len = len_sum / f64::from(len_count.max(1));
     let ft = frame.transpose();
