@@ -8,9 +8,9 @@
 //! * [`virtual_hex`]: every element as 2^k virtual hexes whose corners are fixed linear
 //!   combinations of real nodes; [`QualityTopology`] bundles them with the node adjacency and
 //!   a deterministic colouring.
-//! * [`pillow`]: one boundary layer ([`pillow::pillow`]).
-//! * [`smooth`]: Jacobi mass-centre smoothing with a quality guard ([`smooth::smooth`]).
-//! * [`optimize`]: per-node exact LP maximising the worst corner scaled Jacobian, Gauss–Seidel
+//! * [`mod@pillow`]: one boundary layer ([`pillow::pillow`]).
+//! * [`mod@smooth`]: Jacobi mass-centre smoothing with a quality guard ([`smooth::smooth`]).
+//! * [`mod@optimize`]: per-node exact LP maximising the worst corner scaled Jacobian, Gauss–Seidel
 //!   over colour classes ([`optimize::optimize`]).
 //! * [`QualityReport`]: the Table 1 "T-mesh Jacobian" statistics.
 
