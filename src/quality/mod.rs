@@ -13,6 +13,25 @@
 //! * [`mod@optimize`]: per-node exact LP maximising the worst corner scaled Jacobian, Gauss–Seidel
 //!   over colour classes ([`optimize::optimize`]).
 //! * [`QualityReport`]: the Table 1 "T-mesh Jacobian" statistics.
+//!
+//! ```
+//! use tsolid::quality::{self, pillow::conforming_boundary_faces, FixedNodes, HexMesh};
+//! // Gather: positions, hexes (VTK order), hanging nodes, boundary faces.
+//! let mesh = HexMesh::grid(3, 1.0);
+//! let boundary = conforming_boundary_faces(&mesh.hexes);
+//! let pillowed = quality::pillow(&mesh, &boundary, &quality::PillowConfig::paper_defaults())?;
+//! let topo = quality::QualityTopology::from_mesh(&pillowed.mesh)?;
+//! let mut pos = pillowed.mesh.positions.clone();
+//! // Here the copies (the new boundary) are fixed; the stages pass a surface constraint.
+//! let n_old = mesh.positions.len();
+//! let fixed = FixedNodes((0..pos.len()).map(|i| i >= n_old).collect());
+//! quality::smooth(&topo, &mut pos, &fixed, &quality::SmoothConfig::paper_defaults())?;
+//! let report = quality::optimize(&topo, &mut pos, &fixed, &quality::OptimizeConfig::paper_defaults())?;
+//! assert_eq!(report.after.negative, 0);
+//! assert!(report.after.worst > 0.5);
+//! // Scatter `pos` back; `topo.vhex.element_qualities(&pos)` is `scaled_jacobian_min`.
+//! # Ok::<(), tsolid::quality::QualityError>(())
+//! ```
 
 pub mod optimize;
 pub mod pillow;
