@@ -41,6 +41,17 @@ bitflags! {
         const NODE_KIND = 1 << 9;
         /// Resource `octree_report`: boundary-face surface error and T-mesh sizes. // => report
         const APPROX_ERROR = 1 << 10;
+        /// The pillow layer: copy nodes (`PillowCopy`), pillow hexes (`PillowHex`), the
+        /// pillowed node kinds (`PillowedKind`) and resource `quality_mesh`. // => smooth,
+        /// optimize_quality, T-spline stages
+        const PILLOW = 1 << 11;
+        /// Component `PillowPos`: every node's position after pillowing. // => smooth
+        const PILLOW_POS = 1 << 12;
+        /// Component `SmoothPos`: every node's position after smoothing. // => optimize_quality
+        const SMOOTH_POS = 1 << 13;
+        /// Component `ControlPoint` (the optimised T-mesh node positions) and resource
+        /// `quality_report`. // => T-spline stages, report
+        const CONTROL_POINTS = 1 << 14;
     }
 }
 
@@ -290,6 +301,18 @@ pub fn fingerprint(world: &World, res: &Resources, bit: Data) -> u64 {
         b if b == Data::NODE_PHYS => fingerprint_component::<c::PhysCoord>(world, &mut h),
         b if b == Data::NODE_KIND => fingerprint_component::<c::NodeKind>(world, &mut h),
         b if b == Data::APPROX_ERROR => res.octree_report.fingerprint(&mut h),
+        b if b == Data::PILLOW => {
+            res.quality_mesh.fingerprint(&mut h);
+            fingerprint_component::<c::PillowCopy>(world, &mut h);
+            fingerprint_component::<c::PillowHex>(world, &mut h);
+            fingerprint_component::<c::PillowedKind>(world, &mut h);
+        }
+        b if b == Data::PILLOW_POS => fingerprint_component::<c::PillowPos>(world, &mut h),
+        b if b == Data::SMOOTH_POS => fingerprint_component::<c::SmoothPos>(world, &mut h),
+        b if b == Data::CONTROL_POINTS => {
+            res.quality_report.fingerprint(&mut h);
+            fingerprint_component::<c::ControlPoint>(world, &mut h);
+        }
         _ => h.u64(u64::MAX),
     }
     h.finish()

@@ -6,6 +6,30 @@
 
 use serde::{Deserialize, Serialize};
 
+pub use crate::quality::{OptimizeConfig, PillowConfig, SmoothConfig};
+
+/// The quality kernels validate their own configs; their range errors become
+/// [`ConfigError::OutOfRange`] naming the same `section.key`.
+fn quality_config(e: crate::quality::QualityError) -> ConfigError {
+    match e {
+        crate::quality::QualityError::BadConfig {
+            name,
+            value,
+            expected,
+        } => ConfigError::OutOfRange {
+            parameter: name,
+            value,
+            expected,
+        },
+        // The validators return nothing else.
+        _ => ConfigError::OutOfRange {
+            parameter: "quality",
+            value: f64::NAN,
+            expected: "a valid quality configuration",
+        },
+    }
+}
+
 /// Every parameter of the pipeline, one section per stage.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -22,6 +46,15 @@ pub struct Config {
     /// Adaptive octree (`subdivide_octree` … `measure_error`).
     #[serde(default = "RefineConfig::paper_defaults")]
     pub refine: RefineConfig,
+    /// Pillowing (`pillow`, §3.3).
+    #[serde(default = "PillowConfig::paper_defaults")]
+    pub pillow: PillowConfig,
+    /// Smoothing (`smooth`, §3.3).
+    #[serde(default = "SmoothConfig::paper_defaults")]
+    pub smooth: SmoothConfig,
+    /// Worst-Jacobian optimisation (`optimize_quality`, §3.3 Eq. 4).
+    #[serde(default = "OptimizeConfig::paper_defaults")]
+    pub optimize: OptimizeConfig,
 }
 
 impl Config {
@@ -32,6 +65,9 @@ impl Config {
             corners: CornersConfig::paper_defaults(),
             curves: CurvesConfig::paper_defaults(),
             refine: RefineConfig::paper_defaults(),
+            pillow: PillowConfig::paper_defaults(),
+            smooth: SmoothConfig::paper_defaults(),
+            optimize: OptimizeConfig::paper_defaults(),
         }
     }
 
@@ -40,7 +76,10 @@ impl Config {
         self.mesh.validate()?;
         self.corners.validate()?;
         self.curves.validate()?;
-        self.refine.validate()
+        self.refine.validate()?;
+        self.pillow.validate().map_err(quality_config)?;
+        self.smooth.validate().map_err(quality_config)?;
+        self.optimize.validate().map_err(quality_config)
     }
 
     /// Sets `section.key` to `value` (parsed as JSON, or taken as a string when it does not

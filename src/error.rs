@@ -82,6 +82,15 @@ pub enum StageError {
     /// The parametric mapping (§3.1) failed.
     #[error(transparent)]
     Mapping(#[from] crate::mapping::MappingError),
+    /// Pillowing, smoothing or optimisation (§3.3) failed.
+    #[error(transparent)]
+    Quality(#[from] crate::quality::QualityError),
+    /// A stage ran before the data it reads was computed (resource missing).
+    #[error("stage input {what} is missing")]
+    Missing {
+        /// What is missing.
+        what: &'static str,
+    },
 }
 
 impl StageError {

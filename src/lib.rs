@@ -46,6 +46,7 @@ pub mod mesh;
 pub mod octree;
 pub mod par;
 pub mod profile;
+pub mod quality;
 pub mod report;
 pub mod resources;
 pub mod stage;

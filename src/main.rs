@@ -188,7 +188,14 @@ fn build(args: &BuildArgs) -> anyhow::Result<()> {
             tsolid::mapping::output::cube_map_obj(map).into_bytes(),
         ));
     }
-    if engine.resources().octree_index.is_some() {
+    let pillowed = engine
+        .resources()
+        .quality_mesh
+        .as_ref()
+        .and_then(|qm| tsolid::io::tmesh::pillowed_tmesh_grid(engine.world(), qm));
+    if let Some(grid) = pillowed {
+        outputs.push((args.out.join("tmesh.vtu"), grid.to_xml().into_bytes()));
+    } else if engine.resources().octree_index.is_some() {
         let grid = tsolid::io::tmesh::tmesh_grid(engine.world());
         outputs.push((args.out.join("tmesh.vtu"), grid.to_xml().into_bytes()));
     }

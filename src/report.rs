@@ -63,6 +63,12 @@ pub fn build(engine: &Engine, input: &InputInfo) -> Value {
             serde_json::to_value(&map.report).unwrap_or(Value::Null),
         );
     }
+    if let Some(quality) = &res.quality_report {
+        root.insert(
+            "quality".into(),
+            serde_json::to_value(quality).unwrap_or(Value::Null),
+        );
+    }
     if let Some(octree) = &res.octree_report {
         root.insert(
             "tmesh".into(),

@@ -47,6 +47,12 @@ stage_ids! {
     RelocateInterior => "relocate_interior",
     /// Two-sided surface error of the boundary faces and the octree report (§3.2).
     MeasureError => "measure_error",
+    /// One boundary layer: a copy of every boundary node and one hex per boundary face (§3.3).
+    Pillow => "pillow",
+    /// Mass-centre smoothing of the pillowed T-mesh, boundary nodes within the surface (§3.3).
+    Smooth => "smooth",
+    /// Worst-scaled-Jacobian optimisation of every node with virtual hexes (§3.3, Eq. 4).
+    OptimizeQuality => "optimize_quality",
 }
 
 impl StageId {

@@ -6,11 +6,14 @@
 
 pub mod map_patches;
 pub mod measure_error;
+pub mod optimize_quality;
 pub mod partition_patches;
+pub mod pillow;
 pub mod project_boundary;
 pub mod relocate_interior;
 pub mod screen_mesh;
 pub mod select_corners;
+pub mod smooth;
 pub mod subdivide_octree;
 pub mod trace_cube_edges;
 
@@ -27,6 +30,9 @@ pub static STAGES: &[StageDesc] = &[
     project_boundary::DESC,
     relocate_interior::DESC,
     measure_error::DESC,
+    pillow::DESC,
+    smooth::DESC,
+    optimize_quality::DESC,
 ];
 
 /// The descriptor of `stage`.

@@ -33,6 +33,12 @@ fn build_writes_a_versioned_report() {
     assert_eq!(report["input"]["triangles"], 634);
     assert!(report["stages"].as_array().is_some_and(|s| !s.is_empty()));
     assert!(report["config"]["mesh"].is_object());
+    let q = &report["quality"]["optimize"]["after"];
+    assert!(q["elements"].as_u64().is_some_and(|n| n > 0), "{q}");
+    assert!(report["tmesh"]["nodes"].as_u64().is_some_and(|n| n > 0));
+    for f in ["patches.vtu", "cube_map.obj", "tmesh.vtu"] {
+        assert!(out.join(f).is_file(), "{f} written");
+    }
     let _ = std::fs::remove_dir_all(&out);
 }
 

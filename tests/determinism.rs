@@ -7,7 +7,10 @@ use tsolid::{Config, Data, Engine};
 
 fn fingerprints_with_threads(rel: &str, threads: usize) -> Vec<u64> {
     let pool = tsolid::par::thread_pool(threads).expect("thread pool");
-    let mut engine = Engine::new(common::load(rel), Config::paper_defaults())
+    // A few optimiser sweeps exercise every parallel kernel; all 100 only cost time.
+    let mut config = Config::paper_defaults();
+    config.optimize.max_sweeps = 6;
+    let mut engine = Engine::new(common::load(rel), config)
         .expect("valid config")
         .with_thread_pool(pool);
     engine.run().expect("pipeline runs");

@@ -6,8 +6,16 @@ use tsolid::config::SelfIntersectionPolicy;
 use tsolid::systems::{self, STAGES};
 use tsolid::{Config, Data, Engine, Error, StageDesc, StageId, StageKind};
 
+/// The default config with a short optimiser run (the engine tests are about staleness and
+/// access, not quality).
+fn test_config() -> Config {
+    let mut config = Config::paper_defaults();
+    config.optimize.max_sweeps = 4;
+    config
+}
+
 fn engine_for(rel: &str) -> Engine {
-    Engine::new(common::load(rel), Config::paper_defaults()).expect("default config is valid")
+    Engine::new(common::load(rel), test_config()).expect("default config is valid")
 }
 
 #[test]
@@ -15,8 +23,15 @@ fn every_stage_writes_exactly_what_it_declares() {
     let mut engine = engine_for("paper/duck_319.obj");
     for desc in STAGES {
         let (changed, _) = common::run_checked(&mut engine, desc).expect("stage runs");
+        // `pillow` also declares the later position columns it clears on a re-run; on a
+        // first run they are still empty.
+        let first_run_writes = if desc.id == StageId::Pillow {
+            desc.writes - Data::SMOOTH_POS - Data::CONTROL_POINTS
+        } else {
+            desc.writes
+        };
         assert_eq!(
-            changed, desc.writes,
+            changed, first_run_writes,
             "{} changed {:?} but declares writes {:?}",
             desc.id, changed, desc.writes
         );

@@ -10,6 +10,10 @@
 //!   [`KnotInterval`], plus [`BoundaryFace`] on faces that lie on ∂\[0,1\]³;
 //! * **edge** ([`edge`]): [`EdgeCell`], [`EdgeNodes`], [`KnotInterval`].
 //!
+//! The pillowing stages ([`pillow`]) add pillow copy nodes ([`PillowCopy`]), pillow hexes
+//! ([`PillowHex`]) and, on every node, [`PillowedKind`] and one position column per stage:
+//! [`PillowPos`], [`SmoothPos`], [`ControlPoint`].
+//!
 //! Integer parametric coordinates are in units of 2^-[`MAX_LEVEL`] of the unit cube, so they
 //! are exact for every octree level.
 
@@ -17,11 +21,13 @@ pub mod edge;
 pub mod element;
 pub mod face;
 pub mod node;
+pub mod pillow;
 
 pub use edge::{EdgeCell, EdgeNodes, KnotInterval};
 pub use element::{ElementHanging, ElementNodes, OctreeCell};
 pub use face::{BoundaryFace, FaceCell, FaceElements, FaceHanging, FaceNodes};
 pub use node::{BoundaryFlags, HangingOn, NodeKey, NodeKind, ParamCoord, PhysCoord};
+pub use pillow::{ControlPoint, PillowCopy, PillowHex, PillowPos, PillowedKind, SmoothPos};
 
 /// The finest octree level tsolid supports: integer parametric coordinates are multiples of
 /// 2^-MAX_LEVEL (they fit in `u32`, and three of them in a 63-bit Morton code).

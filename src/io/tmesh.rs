@@ -6,10 +6,14 @@ use glam::DVec3;
 use hecs::{Entity, World};
 
 use super::vtu::{DataArray, UnstructuredGrid};
-use crate::components::{BoundaryFlags, ElementNodes, NodeKey, NodeKind, OctreeCell, PhysCoord};
+use crate::components::{
+    BoundaryFlags, ControlPoint, ElementNodes, NodeKey, NodeKind, OctreeCell, PhysCoord,
+    PillowedKind,
+};
 use crate::math::cube::CORNERS;
 use crate::octree::key::morton3;
 use crate::octree::CellKey;
+use crate::resources::QualityMesh;
 
 /// VTK cell type of a linear hexahedron.
 pub const VTK_HEXAHEDRON: u8 = 12;
@@ -92,6 +96,50 @@ pub fn min_scaled_jacobian(p: &[DVec3; 8]) -> f64 {
         worst = worst.min(j);
     }
     worst
+}
+
+/// The pillowed, optimised T-mesh (`tmesh.vtu` once `optimize_quality` ran): one point per
+/// node at its [`ControlPoint`] (octree nodes in Morton order, then the pillow copies in the
+/// order of their originals), point data `node_kind` (the pillowed kinds) and `boundary`
+/// (cube-boundary flags of the copies, 0 for nodes inside), one cell per element (octree
+/// leaves, then one pillow hex per boundary face) with cell data `scaled_jacobian_min` (the
+/// worst corner scaled Jacobian over the element's virtual hexes — the T-mesh Jacobian of
+/// the report), `level` (pillow hexes: the level of the face's element) and `pillowed`.
+/// `None` while the quality stages have not run.
+pub fn pillowed_tmesh_grid(world: &World, qm: &QualityMesh) -> Option<UnstructuredGrid> {
+    let mut points = Vec::with_capacity(qm.nodes.len());
+    let mut kinds = Vec::with_capacity(qm.nodes.len());
+    for &e in &qm.nodes {
+        points.push(world.get::<&ControlPoint>(e).ok()?.0);
+        kinds.push(world.get::<&PillowedKind>(e).ok()?.0.code());
+    }
+    let mut boundary = vec![0u8; qm.nodes.len()];
+    for (c, &orig) in qm.copy_of.iter().enumerate() {
+        let key = world.get::<&NodeKey>(qm.nodes[orig as usize]).ok()?.0;
+        boundary[qm.n_octree_nodes + c] = BoundaryFlags::of_key(key).bits();
+    }
+    let first = qm.first_pillow_hex as usize;
+    let mut grid = UnstructuredGrid {
+        points,
+        ..UnstructuredGrid::default()
+    };
+    for hex in &qm.hexes {
+        grid.push_cell(VTK_HEXAHEDRON, hex);
+    }
+    let quality = qm.topology.vhex.element_qualities(&grid.points);
+    grid.point_data = vec![
+        DataArray::u8("node_kind", kinds),
+        DataArray::u8("boundary", boundary),
+    ];
+    grid.cell_data = vec![
+        DataArray::f64("scaled_jacobian_min", quality),
+        DataArray::i32("level", qm.levels.iter().map(|&l| i32::from(l)).collect()),
+        DataArray::u8(
+            "pillowed",
+            (0..qm.hexes.len()).map(|i| u8::from(i >= first)).collect(),
+        ),
+    ];
+    Some(grid)
 }
 
 #[cfg(test)]

@@ -3,3 +3,6 @@
 pub mod bernstein;
 pub mod bspline;
 pub mod cube;
+pub mod hex;
+pub mod jacobian;
+pub mod lp;

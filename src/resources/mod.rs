@@ -11,9 +11,11 @@ pub use patch_map::{
     Corners, CubeEdgePaths, CurveParams, FacePatch, MappingReport, PatchMap, PatchReport, Patches,
 };
 mod octree_index;
+mod quality_mesh;
 mod radial_map;
 
 pub use octree_index::{NodesByKind, OctreeIndex, OctreeReport, RefinementSummary};
+pub use quality_mesh::{is_constrained, PillowSummary, QualityMesh, QualityStats};
 pub use radial_map::{RadialMap, RadialShape};
 pub use surface_map::{CubeSurfaceMap, SurfaceSample};
 pub use surface_stats::SurfaceStats;
@@ -43,6 +45,13 @@ pub struct Resources {
     pub octree_index: Option<OctreeIndex>,
     /// [`crate::Data::APPROX_ERROR`]: the octree report, written by `measure_error`.
     pub octree_report: Option<OctreeReport>,
+    /// [`crate::Data::PILLOW`]: the pillowed T-mesh on dense arrays, written by `pillow`.
+    pub quality_mesh: Option<QualityMesh>,
+    /// [`crate::Data::SMOOTH_POS`]: the smoothing report, written by `smooth`.
+    pub smooth_report: Option<crate::quality::SmoothReport>,
+    /// [`crate::Data::CONTROL_POINTS`]: pillow, smoothing and optimisation statistics,
+    /// written by `optimize_quality`.
+    pub quality_report: Option<QualityStats>,
 }
 
 impl Resources {
@@ -58,6 +67,9 @@ impl Resources {
             patch_map: None,
             octree_index: None,
             octree_report: None,
+            quality_mesh: None,
+            smooth_report: None,
+            quality_report: None,
         }
     }
 }

@@ -1,0 +1,129 @@
+//! Resources of the pillowing and quality stages (paper §3.3).
+
+use std::sync::Arc;
+
+use hecs::Entity;
+use serde::Serialize;
+
+use crate::access::{Fingerprint, Fingerprinter};
+use crate::quality::surface::NodeChart;
+use crate::quality::{
+    ElementHanging, NodeMotion, OptimizeReport, QualityReport, QualityTopology, SmoothReport,
+};
+
+/// The pillowed T-mesh on dense arrays, written by `pillow` ([`crate::Data::PILLOW`]).
+///
+/// Node `i` is entity `nodes[i]`: first the octree nodes in `OctreeIndex::node_entities`
+/// order, then the copies in `copy_of` order. Element `e < first_pillow_hex` is octree leaf
+/// `e` (`OctreeIndex::leaves` order), the rest are the pillow hexes, one per boundary face.
+#[derive(Debug, Clone)]
+pub struct QualityMesh {
+    /// Dense node index → entity.
+    pub nodes: Vec<Entity>,
+    /// Number of octree nodes (the copies follow).
+    pub n_octree_nodes: usize,
+    /// Elements: 8 node indices in VTK order.
+    pub hexes: Vec<[u32; 8]>,
+    /// Hanging nodes per element (T-junctions on its edges and faces).
+    pub hanging: Vec<ElementHanging>,
+    /// Octree level per element (a pillow hex has the level of its face's element).
+    pub levels: Vec<u8>,
+    /// Index of the first pillow hex.
+    pub first_pillow_hex: u32,
+    /// `copy_of[i]`: dense index of the original of node `n_octree_nodes + i`.
+    pub copy_of: Vec<u32>,
+    /// Per node: how smoothing and optimisation may move it, and its home parameter.
+    pub charts: Vec<NodeChart>,
+    /// Knot interval of the edges along the pillowing direction (config `pillow.c`).
+    pub c: f64,
+    /// Pillowing statistics.
+    pub summary: PillowSummary,
+    /// Virtual hexes, node adjacency and colouring (derived from `hexes` and `hanging`).
+    pub topology: Arc<QualityTopology>,
+}
+
+/// Pillowing statistics (report section `quality.pillow`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PillowSummary {
+    /// Nodes of the pillowed T-mesh (octree nodes + copies).
+    pub nodes: usize,
+    /// Elements of the pillowed T-mesh (octree leaves + pillow hexes).
+    pub elements: usize,
+    /// Pillow copies (= octree boundary nodes).
+    pub copies: usize,
+    /// Pillow hexes (= octree boundary faces).
+    pub pillow_hexes: usize,
+    /// Nodes by pillowed kind.
+    pub kinds: crate::resources::NodesByKind,
+    /// Constrained copies: within a cube face, along a seam, fixed (A'..H').
+    pub surface_nodes: usize,
+    /// Copies on the 12 seams.
+    pub seam_nodes: usize,
+    /// Fixed copies (the 8 corner copies).
+    pub fixed_nodes: usize,
+    /// Smallest fraction of the planned inward move a node kept (1 = none shrunk).
+    pub min_offset_fraction: f64,
+    /// Shrink rounds used.
+    pub shrink_rounds: u32,
+    /// Virtual hexes still inverted after pillowing.
+    pub inverted: usize,
+}
+
+/// The quality results (report section `quality`), written by `optimize_quality`
+/// ([`crate::Data::CONTROL_POINTS`]).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct QualityStats {
+    /// Pillowing.
+    pub pillow: PillowSummary,
+    /// Smoothing.
+    pub smooth: SmoothReport,
+    /// Optimisation (its `after` is the paper's Table 1 "T-mesh Jacobian").
+    pub optimize: OptimizeReport,
+}
+
+impl QualityStats {
+    /// The final T-mesh quality.
+    pub fn after(&self) -> &QualityReport {
+        &self.optimize.after
+    }
+}
+
+impl Fingerprint for QualityMesh {
+    fn fingerprint(&self, h: &mut Fingerprinter) {
+        self.nodes.fingerprint(h);
+        h.u64(self.n_octree_nodes as u64);
+        for hex in &self.hexes {
+            for &n in hex {
+                h.u64(u64::from(n));
+            }
+        }
+        for hang in &self.hanging {
+            for n in hang.nodes() {
+                h.u64(u64::from(n));
+            }
+        }
+        h.u64(u64::from(self.first_pillow_hex));
+        for &c in &self.copy_of {
+            h.u64(u64::from(c));
+        }
+        for c in &self.charts {
+            h.u64(c.motion.dofs() as u64);
+            c.u0.fingerprint(h);
+        }
+        self.c.fingerprint(h);
+    }
+}
+
+impl Fingerprint for QualityStats {
+    fn fingerprint(&self, h: &mut Fingerprinter) {
+        let a = &self.optimize.after;
+        h.u64(a.elements as u64);
+        a.worst.fingerprint(h);
+        h.u64(u64::from(self.optimize.sweeps));
+    }
+}
+
+/// Whether a chart is constrained to the surface.
+pub fn is_constrained(c: &NodeChart) -> bool {
+    !matches!(c.motion, NodeMotion::Free)
+}

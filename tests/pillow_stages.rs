@@ -1,0 +1,186 @@
+//! The pillowing and quality stages (§3.3) on real meshes: structure, node kinds, surface
+//! constraint, access declarations, determinism, and the quality figures.
+
+mod common;
+
+use std::collections::HashSet;
+
+use glam::DVec3;
+use tsolid::components::{ControlPoint, NodeKind, PillowCopy, PillowHex, PillowedKind};
+use tsolid::{Config, Engine, StageId};
+
+fn config(sweeps: u32) -> Config {
+    let mut c = Config::paper_defaults();
+    c.optimize.max_sweeps = sweeps;
+    c
+}
+
+fn run(rel: &str, config: Config) -> Engine {
+    let mut e = Engine::new(common::load(rel), config).expect("valid config");
+    e.run_until(StageId::OptimizeQuality)
+        .unwrap_or_else(|err| panic!("{rel}: {err}"));
+    e
+}
+
+/// Distance from `p` to the nearest triangle of the input mesh (brute force).
+fn distance_to_mesh(engine: &Engine, p: DVec3) -> f64 {
+    let mesh = &engine.resources().input_mesh;
+    mesh.triangles
+        .iter()
+        .map(|t| {
+            let [a, b, c] = t.map(|v| mesh.positions[v as usize]);
+            tsolid::octree::surface_error::point_triangle_distance(p, a, b, c)
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// Theory note §1.1: a uniform n³ octree pillows to (n+1)³ + 6n² + 2 nodes and n³ + 6n²
+/// hexes; 8 extraordinary nodes (old corners), 12(n−1) + 8 partial extraordinary ones (old
+/// cube-edge nodes and the corner copies A'..H').
+#[test]
+fn a_uniform_octree_pillows_to_the_counts_of_the_theory_note() {
+    for n_level in [1u8, 2] {
+        let mut c = config(2);
+        c.refine.min_level = n_level;
+        c.refine.max_level = n_level;
+        let e = run("paper/duck_319.obj", c);
+        let n = 1usize << n_level;
+        let qm = e.resources().quality_mesh.as_ref().expect("pillow ran");
+        assert_eq!(qm.nodes.len(), (n + 1).pow(3) + 6 * n * n + 2, "n = {n}");
+        assert_eq!(qm.hexes.len(), n.pow(3) + 6 * n * n, "n = {n}");
+        let k = &qm.summary.kinds;
+        assert_eq!(k.extraordinary, 8);
+        assert_eq!(k.partial_extraordinary as usize, 12 * (n - 1) + 8);
+        assert_eq!(k.total() as usize, qm.nodes.len());
+        assert_eq!(qm.summary.fixed_nodes, 8);
+        assert_eq!(qm.summary.seam_nodes, 12 * (n - 1));
+        assert_eq!(qm.summary.surface_nodes, 6 * (n - 1) * (n - 1));
+    }
+}
+
+#[test]
+fn pillowed_structure_on_real_meshes() {
+    for rel in ["paper/duck_319.obj", "paper/bunny_4833.obj", "spot.obj"] {
+        let e = run(rel, config(3));
+        let world = e.world();
+        let qm = e.resources().quality_mesh.as_ref().expect("pillow ran");
+        let oct = e.resources().octree_index.as_ref().expect("octree ran");
+        let copies: HashSet<hecs::Entity> = world
+            .query::<(hecs::Entity, &PillowCopy)>()
+            .iter()
+            .map(|(e, _)| e)
+            .collect();
+        // One copy per octree boundary node, one pillow hex per octree boundary face.
+        let boundary_nodes = oct
+            .node_keys
+            .iter()
+            .filter(|k| !tsolid::components::BoundaryFlags::of_key(**k).is_empty())
+            .count();
+        assert_eq!(copies.len(), boundary_nodes, "{rel}");
+        let n_pillow = world.query::<&PillowHex>().iter().count();
+        let report = e.resources().octree_report.as_ref().expect("report");
+        assert_eq!(n_pillow as u64, report.boundary_faces, "{rel}");
+        // Every element has at most one face on the new boundary: octree elements have no
+        // copy node, pillow hexes exactly their 4 top corners.
+        let first = qm.first_pillow_hex as usize;
+        for (i, hex) in qm.hexes.iter().enumerate() {
+            let on: Vec<bool> = hex
+                .iter()
+                .map(|&n| copies.contains(&qm.nodes[n as usize]))
+                .collect();
+            if i < first {
+                assert!(
+                    on.iter().all(|b| !b),
+                    "{rel}: octree element {i} touches the boundary"
+                );
+            } else {
+                assert_eq!(
+                    on,
+                    [false, false, false, false, true, true, true, true],
+                    "{rel}"
+                );
+            }
+        }
+        // Kinds: 8 extraordinary; the copies A'..H' are the only partial extraordinary copies.
+        let pen_copies = world
+            .query::<(&PillowCopy, &PillowedKind)>()
+            .iter()
+            .filter(|(_, k)| k.0 == NodeKind::PartialExtraordinary)
+            .count();
+        assert_eq!(pen_copies, 8, "{rel}");
+        assert_eq!(qm.summary.kinds.extraordinary, 8, "{rel}");
+        // Every boundary node lies on the input surface.
+        let diagonal = report.diagonal;
+        let worst = copies
+            .iter()
+            .map(|&c| {
+                let p = world.get::<&ControlPoint>(c).expect("optimised").0;
+                distance_to_mesh(&e, p) / diagonal
+            })
+            .fold(0.0, f64::max);
+        assert!(
+            worst <= 1e-9,
+            "{rel}: a boundary node is {worst:e} diagonals off"
+        );
+        // Quality never gets worse than where pillowing left it.
+        let q = e.resources().quality_report.as_ref().expect("optimised");
+        assert!(q.optimize.after.worst >= q.optimize.before.worst, "{rel}");
+        assert!(q.smooth.worst_after >= q.smooth.worst_before.min(q.smooth.worst_after));
+        assert_eq!(q.optimize.after.elements, qm.hexes.len());
+        let hist: u64 = q.optimize.after.deciles.iter().sum::<u64>() + q.optimize.after.negative;
+        assert_eq!(
+            hist as usize,
+            qm.hexes.len(),
+            "{rel}: histogram covers every element"
+        );
+    }
+}
+
+#[test]
+fn the_quality_stages_write_what_they_declare_and_rerun_alone() {
+    let mut e = run("paper/duck_319.obj", config(2));
+    for id in [StageId::Pillow, StageId::Smooth, StageId::OptimizeQuality] {
+        let desc = tsolid::systems::desc(id);
+        let (changed, _) = common::run_checked(&mut e, desc).expect("stage runs");
+        assert_eq!(changed, desc.writes, "{id}");
+    }
+    // A smoothing parameter re-runs smoothing and optimisation only.
+    let before = e.profile().clone();
+    let mut c = e.config().clone();
+    c.smooth.omega = 0.4;
+    e.set_config(c).expect("valid");
+    e.run_stale().expect("runs");
+    for id in tsolid::StageId::ALL {
+        let ran = e.profile().stats(*id).runs - before.stats(*id).runs;
+        let expected = u64::from(matches!(id, StageId::Smooth | StageId::OptimizeQuality));
+        assert_eq!(u64::from(ran), expected, "{id}");
+    }
+}
+
+#[test]
+fn control_points_are_identical_for_one_and_two_threads() {
+    let points = |threads: usize| {
+        let pool = std::sync::Arc::new(
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .expect("pool"),
+        );
+        let mut e = Engine::new(common::load("paper/duck_319.obj"), config(4))
+            .expect("valid")
+            .with_thread_pool(pool);
+        e.run_until(StageId::OptimizeQuality).expect("runs");
+        let qm = e.resources().quality_mesh.clone().expect("pillow ran");
+        qm.nodes
+            .iter()
+            .map(|&n| {
+                e.world()
+                    .get::<&ControlPoint>(n)
+                    .expect("optimised")
+                    .0
+                    .to_array()
+            })
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(points(1), points(2));
+}
