@@ -10,6 +10,8 @@ use crate::config::Config;
 use crate::error::Error;
 use crate::mesh::InputMesh;
 use crate::profile::Profile;
+use crate::progress::{NoProgress, Progress};
+use crate::report::InputInfo;
 use crate::resources::Resources;
 use crate::stage::{Ctx, Diagnostic, StageDesc, StageId};
 use crate::systems;
@@ -27,13 +29,15 @@ use crate::systems;
 /// # Ok::<(), tsolid::Error>(())
 /// ```
 pub struct Engine {
-    world: World,
-    res: Resources,
-    config: Config,
-    revisions: Revisions,
-    profile: Profile,
-    pool: Option<Arc<rayon::ThreadPool>>,
-    diagnostics: Vec<(StageId, Diagnostic)>,
+    pub(crate) world: World,
+    pub(crate) res: Resources,
+    pub(crate) config: Config,
+    pub(crate) revisions: Revisions,
+    pub(crate) profile: Profile,
+    pub(crate) pool: Option<Arc<rayon::ThreadPool>>,
+    pub(crate) diagnostics: Vec<(StageId, Diagnostic)>,
+    pub(crate) progress: Arc<dyn Progress>,
+    pub(crate) input_info: Option<InputInfo>,
 }
 
 impl Engine {
@@ -48,6 +52,8 @@ impl Engine {
             profile: Profile::default(),
             pool: None,
             diagnostics: Vec::new(),
+            progress: Arc::new(NoProgress),
+            input_info: None,
         })
     }
 
@@ -56,6 +62,26 @@ impl Engine {
     pub fn with_thread_pool(mut self, pool: Arc<rayon::ThreadPool>) -> Engine {
         self.pool = Some(pool);
         self
+    }
+
+    /// [`Engine::with_thread_pool`] on an existing engine (e.g. one loaded from a state file).
+    pub fn set_thread_pool(&mut self, pool: Arc<rayon::ThreadPool>) {
+        self.pool = Some(pool);
+    }
+
+    /// Installs a progress receiver (the CLI's progress bars); the default ignores progress.
+    pub fn set_progress(&mut self, progress: Arc<dyn Progress>) {
+        self.progress = progress;
+    }
+
+    /// Records where the input came from, for `report.json` and state files.
+    pub fn set_input_info(&mut self, info: InputInfo) {
+        self.input_info = Some(info);
+    }
+
+    /// Where the input came from, if the embedder said so (kept in state files).
+    pub fn input_info(&self) -> Option<&InputInfo> {
+        self.input_info.as_ref()
     }
 
     /// Runs every stage in order, stale or not.
@@ -189,11 +215,14 @@ impl Engine {
             });
         }
         let start = Instant::now();
+        let progress = Arc::clone(&self.progress);
         let mut ctx = Ctx {
             world: &mut self.world,
             res: &mut self.res,
             config: &self.config,
+            progress: progress.as_ref(),
         };
+        progress.stage_started(desc.id);
         let body = |ctx: &mut Ctx<'_>| {
             #[cfg(feature = "trace")]
             let _span = tracing::info_span!("stage", name = desc.id.name()).entered();
@@ -204,6 +233,7 @@ impl Engine {
             None => body(&mut ctx),
         };
         let wall = start.elapsed();
+        progress.stage_finished(desc.id);
         let report = result.map_err(|source| Error::Stage {
             stage: desc.id,
             source,

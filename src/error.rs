@@ -39,6 +39,10 @@ pub enum Error {
         /// The data that is missing.
         missing: Data,
     },
+    /// A state file could not be written or read (bad magic, version, length, checksum,
+    /// payload; an unsavable surface map or unregistered component).
+    #[error(transparent)]
+    State(crate::state::StateError),
     /// An output file could not be written.
     #[error("cannot write {path}: {source}")]
     Write {
@@ -55,9 +59,13 @@ impl Error {
     pub fn exit_code(&self) -> i32 {
         match self {
             Error::Read(_) | Error::InvalidInput(_) => 1,
+            Error::State(e) if e.is_bad_file() => 1,
             Error::Stage { source, .. } if source.is_input_defect() => 1,
             Error::Config(_) => 2,
-            Error::Stage { .. } | Error::NotComputed { .. } | Error::Write { .. } => 3,
+            Error::Stage { .. }
+            | Error::NotComputed { .. }
+            | Error::Write { .. }
+            | Error::State(_) => 3,
         }
     }
 }

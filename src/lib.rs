@@ -46,9 +46,11 @@ pub mod mesh;
 pub mod octree;
 pub mod par;
 pub mod profile;
+pub mod progress;
 pub mod report;
 pub mod resources;
 pub mod stage;
+pub mod state;
 
 /// The pipeline stages, one file each (pulled in from the top-level `systems/` folder, the way
 /// rapier includes its pipeline modules).
@@ -62,5 +64,7 @@ pub use error::{Error, StageError};
 pub use hecs;
 pub use mesh::{InputDefect, InputMesh, MeshReport};
 pub use profile::{Profile, StageStats};
+pub use progress::{NoProgress, Progress};
 pub use resources::Resources;
 pub use stage::{Ctx, Diagnostic, StageDesc, StageId, StageKind, StageReport};
+pub use state::StateError;

@@ -1,10 +1,12 @@
-//! The `tsolid` command line: `build`, `check`, `stages`.
+//! The `tsolid` command line: `build`, `rerun`, `check`, `stages`.
 //!
 //! Exit codes: 0 success, 1 input defect (bad mesh or unreadable file), 2 usage or config
 //! error, 3 internal error.
 
+use std::io::IsTerminal as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::sync::Arc;
 
 use anyhow::Context as _;
 use clap::{Parser, Subcommand};
@@ -33,6 +35,9 @@ struct Cli {
 enum Command {
     /// Run the pipeline on a mesh (default: the bundled bunny) and write the outputs.
     Build(BuildArgs),
+    /// Load a state file written by `build --save-state`, change config values, re-run a
+    /// stage and every stale stage after it, and write the same outputs as `build`.
+    Rerun(RerunArgs),
     /// Validate a mesh and print its summary (exit 1 with the named defect on bad input).
     Check {
         /// OBJ, OFF, STL (ASCII or binary) or PLY (ASCII or binary) file.
@@ -81,12 +86,48 @@ struct BuildArgs {
     /// Set any config value, e.g. `--set mesh.self_intersections=warn` (repeatable).
     #[arg(long = "set", value_name = "SECTION.KEY=VALUE")]
     set: Vec<String>,
+    /// Also write the engine state after the run to this file (for `tsolid rerun`).
+    #[arg(long, value_name = "FILE")]
+    save_state: Option<PathBuf>,
+}
+
+#[derive(clap::Args)]
+struct RerunArgs {
+    /// State file written by `tsolid build --save-state`.
+    state: PathBuf,
+    /// The stage to re-run from (it always runs; later stages run when stale). Names as
+    /// `tsolid stages` prints them.
+    #[arg(long, value_name = "STAGE", value_parser = stage_parser())]
+    from: String,
+    /// Change a config value before re-running, e.g. `--set refine.eps=0.01` (repeatable).
+    #[arg(long = "set", value_name = "SECTION.KEY=VALUE")]
+    set: Vec<String>,
+    /// Output directory.
+    #[arg(short, long, default_value = "out")]
+    out: PathBuf,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Print the per-stage profile table (only the stages that re-ran have runs).
+    #[arg(long)]
+    profile: bool,
+    /// Print nothing but errors.
+    #[arg(long, short)]
+    quiet: bool,
+    /// Write the engine state after the re-run to this file.
+    #[arg(long, value_name = "FILE")]
+    save_state: Option<PathBuf>,
+}
+
+fn stage_parser() -> clap::builder::PossibleValuesParser {
+    clap::builder::PossibleValuesParser::new(tsolid::StageId::ALL.iter().map(|s| s.name()))
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command.unwrap_or(Command::Build(BuildArgs::default())) {
         Command::Build(args) => build(&args),
+        Command::Rerun(args) => rerun(&args),
         Command::Check { mesh } => check(&mesh),
         Command::Stages => {
             stages();
@@ -133,14 +174,7 @@ fn build(args: &BuildArgs) -> anyhow::Result<()> {
     if let Some(level) = args.max_level {
         config.refine.max_level = level;
     }
-    for assignment in &args.set {
-        let (key, value) = assignment.split_once('=').ok_or_else(|| {
-            Error::Config(tsolid::ConfigError::UnknownKey {
-                key: assignment.clone(),
-            })
-        })?;
-        config.set(key, value).map_err(Error::from)?;
-    }
+    apply_sets(&mut config, &args.set)?;
     let (mesh, mesh_report) = load(&mesh_path)?;
     if !args.quiet {
         println!(
@@ -165,41 +199,94 @@ fn build(args: &BuildArgs) -> anyhow::Result<()> {
         guard
     });
     let mut engine = Engine::new(mesh, config)?;
-    if let Some(n) = args.threads {
-        let pool = tsolid::par::thread_pool(n).context("cannot start the thread pool")?;
-        engine = engine.with_thread_pool(pool);
-    }
-    engine.run()?;
-    let info = InputInfo {
+    engine.set_input_info(InputInfo {
         file: mesh_path.display().to_string(),
         mesh_report,
-    };
-    let report = report::build(&engine, &info);
+    });
+    configure(&mut engine, args.threads, args.quiet)?;
+    engine.run()?;
+    finish(
+        &engine,
+        &Outputs {
+            dir: &args.out,
+            save_state: args.save_state.as_deref(),
+            quiet: args.quiet,
+            profile: args.profile,
+        },
+    )
+}
+
+/// Applies `section.key=value` assignments (validated).
+fn apply_sets(config: &mut Config, sets: &[String]) -> anyhow::Result<()> {
+    for assignment in sets {
+        let (key, value) = assignment.split_once('=').ok_or_else(|| {
+            Error::Config(tsolid::ConfigError::UnknownKey {
+                key: assignment.clone(),
+            })
+        })?;
+        config.set(key, value).map_err(Error::from)?;
+    }
+    Ok(())
+}
+
+/// Thread pool and progress bars.
+fn configure(engine: &mut Engine, threads: Option<usize>, quiet: bool) -> anyhow::Result<()> {
+    if let Some(n) = threads {
+        let pool = tsolid::par::thread_pool(n).context("cannot start the thread pool")?;
+        engine.set_thread_pool(pool);
+    }
+    if !quiet && std::io::stderr().is_terminal() {
+        engine.set_progress(Arc::new(bars::Bars::default()));
+    }
+    Ok(())
+}
+
+/// Where and what [`finish`] writes.
+struct Outputs<'a> {
+    dir: &'a Path,
+    save_state: Option<&'a Path>,
+    quiet: bool,
+    profile: bool,
+}
+
+/// Writes the outputs of a run (`build` and `rerun` alike), each atomically: patches.vtu and
+/// cube_map.obj once the map exists, tmesh.vtu once the T-mesh exists, report.json, and the
+/// state file when asked; then prints the summary.
+fn finish(engine: &Engine, out: &Outputs<'_>) -> anyhow::Result<()> {
+    let info = engine.input_info().cloned().unwrap_or_else(|| InputInfo {
+        file: String::new(),
+        mesh_report: MeshReport::default(),
+    });
+    let report = report::build(engine, &info);
     let text = serde_json::to_string_pretty(&report).context("cannot serialise the report")?;
-    let report_path = args.out.join("report.json");
     let mut outputs: Vec<(PathBuf, Vec<u8>)> = Vec::new();
     if let Some(map) = &engine.resources().patch_map {
         outputs.push((
-            args.out.join("patches.vtu"),
+            out.dir.join("patches.vtu"),
             tsolid::mapping::output::patches_vtu(map).into_bytes(),
         ));
         outputs.push((
-            args.out.join("cube_map.obj"),
+            out.dir.join("cube_map.obj"),
             tsolid::mapping::output::cube_map_obj(map).into_bytes(),
         ));
     }
     if engine.resources().octree_index.is_some() {
         let grid = tsolid::io::tmesh::tmesh_grid(engine.world());
-        outputs.push((args.out.join("tmesh.vtu"), grid.to_xml().into_bytes()));
+        outputs.push((out.dir.join("tmesh.vtu"), grid.to_xml().into_bytes()));
     }
-    outputs.push((report_path.clone(), text.into_bytes()));
+    outputs.push((out.dir.join("report.json"), text.into_bytes()));
+    if let Some(path) = out.save_state {
+        let mut bytes = Vec::new();
+        engine.save_state(&mut bytes)?;
+        outputs.push((path.to_path_buf(), bytes));
+    }
     for (path, bytes) in &outputs {
         tsolid::io::write_atomic(path, bytes).map_err(|source| Error::Write {
             path: path.clone(),
             source,
         })?;
     }
-    if !args.quiet {
+    if !out.quiet {
         for (stage, d) in engine.diagnostics() {
             println!("  note ({stage}): {d}");
         }
@@ -213,10 +300,48 @@ fn build(args: &BuildArgs) -> anyhow::Result<()> {
             println!("wrote {}", path.display());
         }
     }
-    if args.profile {
+    if out.profile {
         println!("{}", engine.profile());
     }
     Ok(())
+}
+
+fn rerun(args: &RerunArgs) -> anyhow::Result<()> {
+    let from = tsolid::StageId::from_name(&args.from)
+        .ok_or_else(|| anyhow::anyhow!("unknown stage {:?}", args.from))?;
+    let file = std::fs::File::open(&args.state)
+        .map_err(|e| Error::State(tsolid::StateError::Io(e.to_string())))
+        .with_context(|| format!("cannot open {}", args.state.display()))?;
+    let mut engine = Engine::load_state(std::io::BufReader::new(file))
+        .with_context(|| format!("{} is not a usable state file", args.state.display()))?;
+    let mut config = engine.config().clone();
+    apply_sets(&mut config, &args.set)?;
+    engine.set_config(config)?;
+    configure(&mut engine, args.threads, args.quiet)?;
+    let stale_before: Vec<&str> = tsolid::StageId::ALL
+        .iter()
+        .filter(|&&s| s < from && engine.is_stale(s))
+        .map(|s| s.name())
+        .collect();
+    if !stale_before.is_empty() {
+        eprintln!(
+            "warning: stages before {from} are stale and will not run: {} (re-run from the first of them for consistent outputs)",
+            stale_before.join(", ")
+        );
+    }
+    if !args.quiet {
+        println!("{}: re-running from {from}", args.state.display());
+    }
+    engine.run_from(from)?;
+    finish(
+        &engine,
+        &Outputs {
+            dir: &args.out,
+            save_state: args.save_state.as_deref(),
+            quiet: args.quiet,
+            profile: args.profile,
+        },
+    )
 }
 
 fn check(path: &Path) -> anyhow::Result<()> {
@@ -297,5 +422,106 @@ fn stages() {
             desc.writes.names().join(",")
         );
         println!("{:<20} {}", "", desc.summary);
+    }
+}
+
+/// indicatif progress bars on stderr: a spinner per stage that shows up only once the stage
+/// has run for [`bars::DELAY`], turned into a bar while the stage reports a loop.
+mod bars {
+    use std::sync::atomic::{AtomicBool, Ordering};
+    use std::sync::{Arc, Mutex};
+    use std::thread::JoinHandle;
+    use std::time::Duration;
+
+    use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+    use tsolid::{Progress, StageId};
+
+    /// Stages shorter than this never draw.
+    pub const DELAY: Duration = Duration::from_millis(500);
+
+    struct Current {
+        bar: ProgressBar,
+        done: Arc<AtomicBool>,
+        reveal: JoinHandle<()>,
+    }
+
+    /// The CLI's [`Progress`] receiver.
+    #[derive(Default)]
+    pub struct Bars {
+        current: Mutex<Option<Current>>,
+    }
+
+    fn spinner(bar: &ProgressBar) {
+        if let Ok(style) = ProgressStyle::with_template("{spinner} {prefix:<18} {msg} {elapsed}") {
+            bar.set_style(style);
+        }
+    }
+
+    impl Bars {
+        fn bar(&self) -> Option<ProgressBar> {
+            let current = self.current.lock().unwrap_or_else(|p| p.into_inner());
+            current.as_ref().map(|c| c.bar.clone())
+        }
+    }
+
+    impl Progress for Bars {
+        fn stage_started(&self, stage: StageId) {
+            let bar = ProgressBar::with_draw_target(None, ProgressDrawTarget::hidden());
+            spinner(&bar);
+            bar.set_prefix(stage.name());
+            let done = Arc::new(AtomicBool::new(false));
+            let reveal = {
+                let (bar, done) = (bar.clone(), Arc::clone(&done));
+                std::thread::spawn(move || {
+                    std::thread::park_timeout(DELAY);
+                    if !done.load(Ordering::Acquire) {
+                        bar.set_draw_target(ProgressDrawTarget::stderr());
+                        bar.enable_steady_tick(Duration::from_millis(100));
+                    }
+                })
+            };
+            let mut current = self.current.lock().unwrap_or_else(|p| p.into_inner());
+            *current = Some(Current { bar, done, reveal });
+        }
+
+        fn stage_finished(&self, _stage: StageId) {
+            let taken = self
+                .current
+                .lock()
+                .unwrap_or_else(|p| p.into_inner())
+                .take();
+            if let Some(c) = taken {
+                c.done.store(true, Ordering::Release);
+                c.reveal.thread().unpark();
+                let _ = c.reveal.join();
+                c.bar.finish_and_clear();
+            }
+        }
+
+        fn start(&self, what: &'static str, len: u64) {
+            if let Some(bar) = self.bar() {
+                if let Ok(style) = ProgressStyle::with_template(
+                    "{spinner} {prefix:<18} {msg} [{bar:30}] {pos}/{len} {elapsed}",
+                ) {
+                    bar.set_style(style.progress_chars("=> "));
+                }
+                bar.set_message(what);
+                bar.set_length(len);
+                bar.set_position(0);
+            }
+        }
+
+        fn inc(&self, n: u64) {
+            if let Some(bar) = self.bar() {
+                bar.inc(n);
+            }
+        }
+
+        fn finish(&self) {
+            if let Some(bar) = self.bar() {
+                spinner(&bar);
+                bar.set_message("");
+            }
+        }
     }
 }

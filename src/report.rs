@@ -14,7 +14,7 @@ pub const SCHEMA: &str = "tsolid-report";
 pub const VERSION: u32 = 1;
 
 /// What the caller knows about the input that the engine does not.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct InputInfo {
     /// The mesh file, as given.
     pub file: String,

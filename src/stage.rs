@@ -5,6 +5,7 @@ use hecs::World;
 use crate::access::Data;
 use crate::config::Config;
 use crate::error::StageError;
+use crate::progress::{NoProgress, Progress};
 use crate::resources::Resources;
 
 macro_rules! stage_ids {
@@ -114,6 +115,20 @@ pub struct Ctx<'a> {
     pub res: &'a mut Resources,
     /// The full configuration (a stage reads only its own section).
     pub config: &'a Config,
+    /// Where long loops report progress (a no-op unless the embedder installed one).
+    pub progress: &'a dyn Progress,
+}
+
+impl<'a> Ctx<'a> {
+    /// A context with no progress reporting.
+    pub fn new(world: &'a mut World, res: &'a mut Resources, config: &'a Config) -> Ctx<'a> {
+        Ctx {
+            world,
+            res,
+            config,
+            progress: &NoProgress,
+        }
+    }
 }
 
 /// What a stage hands back: work done and non-fatal findings.
@@ -142,6 +157,40 @@ impl Diagnostic {
             message: message.into(),
         }
     }
+}
+
+impl<'de> serde::Deserialize<'de> for Diagnostic {
+    /// Reads a diagnostic back from a state file. The code is interned: each distinct code
+    /// string is leaked once per process (codes are a small closed set of short words), so
+    /// `code` stays `&'static str`.
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        #[derive(serde::Deserialize)]
+        struct Owned {
+            code: String,
+            message: String,
+        }
+        let owned = Owned::deserialize(d)?;
+        Ok(Diagnostic {
+            code: intern(owned.code),
+            message: owned.message,
+        })
+    }
+}
+
+fn intern(code: String) -> &'static str {
+    use std::collections::HashSet;
+    use std::sync::{Mutex, OnceLock};
+    static CODES: OnceLock<Mutex<HashSet<&'static str>>> = OnceLock::new();
+    let mut codes = CODES
+        .get_or_init(Default::default)
+        .lock()
+        .unwrap_or_else(|poisoned| poisoned.into_inner());
+    if let Some(&known) = codes.get(code.as_str()) {
+        return known;
+    }
+    let leaked: &'static str = Box::leak(code.into_boxed_str());
+    codes.insert(leaked);
+    leaked
 }
 
 impl std::fmt::Display for Diagnostic {

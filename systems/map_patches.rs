@@ -74,7 +74,14 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
             cube[v as usize] = edge_point(k, t);
         }
     }
-    let solutions = par::map(&CubeFace::ALL, |&face| solve_patch(layout, face, &cube));
+    let progress = ctx.progress;
+    progress.start("harmonic map: patches", CubeFace::ALL.len() as u64);
+    let solutions = par::map(&CubeFace::ALL, |&face| {
+        let s = solve_patch(layout, face, &cube);
+        progress.inc(1);
+        s
+    });
+    progress.finish();
     let mut faces = Vec::with_capacity(6);
     for s in solutions {
         let s = s?;

@@ -32,7 +32,7 @@ use crate::components::{
 };
 use crate::config::Config;
 use crate::error::StageError;
-use crate::octree::refine::adaptive_refine;
+use crate::octree::refine::adaptive_refine_with_progress;
 use crate::octree::surface_error::SampleIndex;
 use crate::octree::{OctreeError, Topology};
 use crate::resources::{CubeSurfaceMap, OctreeIndex, RefinementSummary};
@@ -74,7 +74,8 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
         .ok_or(OctreeError::NoSurfaceMap)?;
     let diagonal = sample_diagonal(map.as_ref())?;
     let samples = SampleIndex::new(map.samples());
-    let outcome = adaptive_refine(map.as_ref(), &samples, config, diagonal)?;
+    let outcome =
+        adaptive_refine_with_progress(map.as_ref(), &samples, config, diagonal, ctx.progress)?;
     let topo = Topology::build(&outcome.tree);
 
     let world = &mut *ctx.world;

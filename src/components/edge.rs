@@ -6,7 +6,9 @@ use crate::access::{Fingerprint, Fingerprinter};
 
 /// Geometry of an edge: direction `axis`, integer minimum end and integer length, both in
 /// units of 2^-[`super::MAX_LEVEL`].
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize,
+)]
 pub struct EdgeCell {
     /// Direction (0 = x).
     pub axis: u8,
@@ -17,11 +19,11 @@ pub struct EdgeCell {
 }
 
 /// The two end nodes, lower end first.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct EdgeNodes(pub [Entity; 2]);
 
 /// Knot interval: the parametric length of an edge, or the parametric edge length of a face.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct KnotInterval(pub f64);
 
 impl Fingerprint for EdgeCell {

@@ -6,7 +6,9 @@ use crate::access::{Fingerprint, Fingerprinter};
 
 /// The octree cell of an element: `level` (edge length 2^-level) and the integer origin
 /// (minimum corner) in units of 2^-[`super::MAX_LEVEL`].
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize,
+)]
 pub struct OctreeCell {
     /// Octree level (0 = the unit cube).
     pub level: u8,
@@ -16,14 +18,14 @@ pub struct OctreeCell {
 
 /// The eight corner nodes in the VTK hexahedron order of `math::cube::CORNERS`:
 /// corner `i` sits at `origin + CORNERS[i] · size`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct ElementNodes(pub [Entity; 8]);
 
 /// The hanging nodes (T-junctions) of an element: the node at the midpoint of each of its 12
 /// edges (in `math::cube::EDGES` order) and at the centre of each of its 6 faces (in
 /// `CubeFace::ALL` order), where a finer neighbour put one. Strong balance allows at most one
 /// per edge and one per face.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct ElementHanging {
     /// Edge T-junction per element edge.
     pub edges: [Option<Entity>; 12],

@@ -11,7 +11,9 @@ use crate::math::cube::CubeFace;
 
 /// Geometry of a face: normal `axis` (0 = x), `level` (edge length 2^-level) and the integer
 /// minimum corner in units of 2^-[`super::MAX_LEVEL`].
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize,
+)]
 pub struct FaceCell {
     /// Normal axis.
     pub axis: u8,
@@ -24,20 +26,20 @@ pub struct FaceCell {
 /// The four corner nodes, counter-clockwise seen from the +axis side: with in-plane axes
 /// `u = (axis+1) % 3`, `v = (axis+2) % 3` the corners are (u,v) = (0,0), (1,0), (1,1), (0,1).
 /// On `XMin`/`YMin`/`ZMin` boundary faces this is clockwise seen from outside.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct FaceNodes(pub [Entity; 4]);
 
 /// The element on the low side (smaller coordinate along the axis) and on the high side;
 /// `None` outside the cube.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct FaceElements(pub [Option<Entity>; 2]);
 
 /// The edge T-junction at the midpoint of each side (side k runs from corner k to k+1).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct FaceHanging(pub [Option<Entity>; 4]);
 
 /// The cube face a boundary face lies on (only boundary faces have this component).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct BoundaryFace(pub CubeFace);
 
 impl Fingerprint for FaceCell {

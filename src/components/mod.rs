@@ -23,6 +23,36 @@ pub use element::{ElementHanging, ElementNodes, OctreeCell};
 pub use face::{BoundaryFace, FaceCell, FaceElements, FaceHanging, FaceNodes};
 pub use node::{BoundaryFlags, HangingOn, NodeKey, NodeKind, ParamCoord, PhysCoord};
 
+/// The component registry: every component type of the world, exactly once, by its name in
+/// this module. State files (`crate::state`) serialize the world through this list, so adding
+/// a component is one more line here; a world holding a component missing from the list
+/// cannot be saved (`StateError::UnregisteredComponent`), and a test checks that every type
+/// defined in `src/components/` is listed. Append only: the position is the on-disk id.
+macro_rules! for_each_component {
+    ($m:ident) => {
+        $m! {
+            NodeKey,
+            ParamCoord,
+            PhysCoord,
+            NodeKind,
+            BoundaryFlags,
+            HangingOn,
+            OctreeCell,
+            ElementNodes,
+            ElementHanging,
+            FaceCell,
+            FaceNodes,
+            FaceElements,
+            FaceHanging,
+            BoundaryFace,
+            EdgeCell,
+            EdgeNodes,
+            KnotInterval,
+        }
+    };
+}
+pub(crate) use for_each_component;
+
 /// The finest octree level tsolid supports: integer parametric coordinates are multiples of
 /// 2^-MAX_LEVEL (they fit in `u32`, and three of them in a 63-bit Morton code).
 pub const MAX_LEVEL: u8 = 20;

@@ -9,21 +9,25 @@ use crate::access::{Fingerprint, Fingerprinter};
 use crate::math::cube::CubeFace;
 
 /// Exact parametric coordinates in units of 2^-[`super::MAX_LEVEL`] (each in `0..=UNIT`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize,
+)]
 pub struct NodeKey(pub [u32; 3]);
 
 /// Parametric coordinates in the unit cube C = \[0,1\]³ (the global parameterisation of
 /// §3.2); always equal to [`NodeKey`] · 2^-MAX_LEVEL for octree nodes.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ParamCoord(pub DVec3);
 
 /// Physical coordinates (the control point's position in model space).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct PhysCoord(pub DVec3);
 
 /// The kind of a node (paper §2, Definitions 3.1–3.2). An enum component, so that later
 /// stages (pillowing, `classify_nodes`) change it in place without moving the entity.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum NodeKind {
     /// Every adjacent edge has a reflection edge.
@@ -58,7 +62,7 @@ impl NodeKind {
 bitflags! {
     /// The cube faces a node lies on: none (interior), one (face), two (cube edge) or three
     /// (cube corner). Bit `i` is `CubeFace::ALL[i]`.
-    #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize)]
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize)]
     pub struct BoundaryFlags: u8 {
         /// On x = 0. // => project_boundary, pillow
         const X_MIN = 1 << 0;
@@ -110,7 +114,7 @@ impl BoundaryFlags {
 /// The elements in whose edge or face interior this node lies: empty for regular nodes, the
 /// one coarser element for a face T-junction, the (up to three) coarser elements around the
 /// edge for an edge T-junction. Sorted by the elements' [`super::OctreeCell`] keys.
-#[derive(Debug, Clone, PartialEq, Default)]
+#[derive(Debug, Clone, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct HangingOn(pub SmallVec<[Entity; 3]>);
 
 impl Fingerprint for NodeKey {

@@ -26,7 +26,7 @@ use super::{MappingError, WorkingMesh};
 use crate::math::cube::{corner_position, CubeFace, EDGES};
 
 /// The curves and the (possibly refined) working mesh they live on.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TracedCurves {
     /// The working mesh.
     pub mesh: WorkingMesh,

@@ -14,7 +14,7 @@ use super::{quantize, solve, weights, MappingError};
 use crate::math::cube::CubeFace;
 
 /// Which weights produced a patch's final map.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum WeightKind {
     /// Cotangent (harmonic) weights, Eq. (2).
@@ -24,7 +24,7 @@ pub enum WeightKind {
 }
 
 /// The mapped triangulation of one patch.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct PatchSolution {
     /// The cube face.
     pub face: CubeFace,

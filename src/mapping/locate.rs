@@ -6,7 +6,7 @@ use glam::DVec2;
 use super::predicates::orient2d_fast;
 
 /// A uniform grid over [0,1]² listing, per cell, the triangles whose bounding box meets it.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TriangleGrid {
     /// Cells per side.
     pub resolution: usize,

@@ -6,7 +6,7 @@ use crate::math::cube::CubeFace;
 use crate::mesh::NO_TRIANGLE;
 
 /// The surface cut into six disks, one per cube face.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct PatchLayout {
     /// The working mesh (after the pre-solve splits).
     pub mesh: WorkingMesh,

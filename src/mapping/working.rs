@@ -11,7 +11,7 @@ use crate::access::{Fingerprint, Fingerprinter};
 use crate::mesh::{InputMesh, MeshTopology};
 
 /// A point on the input surface: an input triangle and barycentric coordinates in it.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SurfacePoint {
     /// Input triangle index.
     pub triangle: u32,
@@ -20,7 +20,7 @@ pub struct SurfacePoint {
 }
 
 /// A refinement of the input mesh (see the module docs).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct WorkingMesh {
     /// Vertex positions (input vertices first, unchanged).
     pub positions: Vec<DVec3>,

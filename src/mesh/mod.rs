@@ -23,7 +23,7 @@ use crate::stage::Diagnostic;
 pub const MAX_LISTED: usize = 8;
 
 /// A closed, connected, outward-oriented genus-zero triangle mesh (the paper's 𝒯).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct InputMesh {
     /// Vertex positions (a *vertex* is a point of this mesh, never a T-mesh node).
     pub positions: Vec<DVec3>,
@@ -125,7 +125,7 @@ impl Default for ReadHints {
 }
 
 /// What validation did to the raw mesh, beside accepting it.
-#[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct MeshReport {
     /// Vertices in the file.
     pub raw_vertices: usize,

@@ -13,7 +13,7 @@ pub const NO_TRIANGLE: u32 = u32::MAX;
 /// Edge `e` joins `edges[e] = [a, b]` with `a < b`; `edge_triangles[e] = [t0, t1]` where `t0`
 /// traverses the edge from `a` to `b` and `t1` from `b` to `a` (outward orientation). Edge `k`
 /// of triangle `t` (`triangle_edges[t][k]`) joins its corners `k` and `(k + 1) % 3`.
-#[derive(Debug, Clone, Default, PartialEq)]
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct MeshTopology {
     /// Unique undirected edges, `a < b`, sorted.
     pub edges: Vec<[u32; 2]>,

@@ -4,7 +4,7 @@ use crate::components::{OctreeCell, MAX_LEVEL, UNIT};
 
 /// An octree cell: `level` and integer position `ijk` in units of its own size 2^-level
 /// (each coordinate in `0..2^level`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
 pub struct CellKey {
     /// Octree level (0 = the unit cube).
     pub level: u8,

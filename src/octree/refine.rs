@@ -13,6 +13,7 @@ use crate::components::UNIT;
 use crate::config::RefineConfig;
 use crate::math::cube::CubeFace;
 use crate::par;
+use crate::progress::{NoProgress, Progress};
 use crate::resources::CubeSurfaceMap;
 
 /// The result of [`adaptive_refine`].
@@ -70,6 +71,18 @@ pub fn adaptive_refine(
     config: &RefineConfig,
     diagonal: f64,
 ) -> Result<RefineOutcome, OctreeError> {
+    adaptive_refine_with_progress(map, samples, config, diagonal, &NoProgress)
+}
+
+/// [`adaptive_refine`], reporting each pass's face measurements to `progress` (one loop per
+/// pass, one step per boundary face measured).
+pub fn adaptive_refine_with_progress(
+    map: &dyn CubeSurfaceMap,
+    samples: &SampleIndex,
+    config: &RefineConfig,
+    diagonal: f64,
+    progress: &dyn Progress,
+) -> Result<RefineOutcome, OctreeError> {
     let tol = config.eps * diagonal;
     let mut tree = Octree::uniform(config.min_level);
     let mut errors: HashMap<(CellKey, CubeFace), f64> = HashMap::new();
@@ -82,10 +95,14 @@ pub fn adaptive_refine(
             .flat_map(|&leaf| leaf_boundary_faces(leaf).map(move |f| (leaf, f)))
             .filter(|k| !errors.contains_key(k))
             .collect();
+        progress.start("octree pass: boundary faces", todo.len() as u64);
         let measured = par::map(&todo, |&(leaf, f)| {
             let square = leaf_square(leaf, f);
-            face_error(map, samples, square, &projected_corners(map, square))
+            let e = face_error(map, samples, square, &projected_corners(map, square));
+            progress.inc(1);
+            e
         });
+        progress.finish();
         for (k, e) in todo.into_iter().zip(measured) {
             errors.insert(k, e?);
         }

@@ -10,7 +10,7 @@ use crate::math::cube::{CubeFace, CORNERS, EDGES};
 use crate::par;
 
 /// Sorted integer node keys with a binary-search lookup (Morton order).
-#[derive(Debug, Clone, Default, PartialEq, Eq)]
+#[derive(Debug, Clone, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct NodeLookup {
     codes: Vec<u64>,
 }

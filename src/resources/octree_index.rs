@@ -12,7 +12,7 @@ use crate::octree::CellKey;
 /// The T-mesh's lookups beside the world: every node, element, face and edge in stable
 /// order (the spawn order) with its entity. Written by `subdivide_octree` under
 /// [`crate::Data::TMESH`].
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
 pub struct OctreeIndex {
     /// Integer node keys, by Morton code.
     pub node_keys: Vec<[u32; 3]>,
@@ -36,7 +36,7 @@ pub struct OctreeIndex {
 }
 
 /// How `subdivide_octree` ended.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, serde::Deserialize)]
 pub struct RefinementSummary {
     /// Refinement passes run (marking, splitting and balancing once each).
     pub passes: u32,
@@ -166,7 +166,7 @@ impl Fingerprint for OctreeIndex {
 }
 
 /// Node counts per kind.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, serde::Deserialize)]
 pub struct NodesByKind {
     /// [`NodeKind::Regular`].
     pub regular: u64,
@@ -204,7 +204,7 @@ impl NodesByKind {
 
 /// The report of the octree stages (written by `measure_error` under
 /// [`crate::Data::APPROX_ERROR`]): sizes, node kinds, levels and the surface error.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct OctreeReport {
     /// Nodes.
     pub nodes: u64,

@@ -15,7 +15,7 @@ use crate::math::cube::{corner_position, CubeFace, EDGES};
 
 /// [`crate::Data::CORNERS`]: the input vertices V0..V7 of cube corners C0..C7 (written by
 /// `select_corners`).
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Corners {
     /// Input-vertex index per cube corner, in `math::cube::CORNERS` order.
     pub vertices: [u32; 8],
@@ -32,7 +32,7 @@ impl Fingerprint for Corners {
 
 /// [`crate::Data::CUBE_EDGE_PATHS`]: the 12 curves on the (locally refined) working mesh
 /// (written by `trace_cube_edges`).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct CubeEdgePaths {
     /// Curves, working mesh, refinement rounds.
     pub traced: TracedCurves,
@@ -51,7 +51,7 @@ impl Fingerprint for CubeEdgePaths {
 }
 
 /// [`crate::Data::PATCHES`]: the six disk patches (written by `partition_patches`).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Patches {
     /// Labels, curves and the split working mesh.
     pub layout: PatchLayout,
@@ -68,7 +68,7 @@ impl Fingerprint for Patches {
 }
 
 /// Per patch numbers of the mapping report.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct PatchReport {
     /// The cube face.
     pub face: CubeFace,
@@ -97,7 +97,7 @@ pub struct PatchReport {
 }
 
 /// What the mapping stages did (serialisable for the build report).
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct MappingReport {
     /// Input vertex of each cube corner C0..C7.
     pub corners: [u32; 8],
@@ -124,7 +124,7 @@ pub struct MappingReport {
 }
 
 /// One patch of the map: its triangulation in square coordinates and a point locator.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct FacePatch {
     /// The solution (vertices, uv, triangles, flip counts).
     pub solution: PatchSolution,
@@ -133,7 +133,7 @@ pub struct FacePatch {
 }
 
 /// A curve with the chord-length parameter of each vertex.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct CurveParams {
     /// Working-mesh vertices from the edge's first corner to its second.
     pub vertices: Vec<u32>,
@@ -147,7 +147,7 @@ pub struct CurveParams {
 /// Every working vertex has one exact cube position ([`PatchMap::cube`]): on a cube edge it is
 /// the curve's chord-length parameter, inside a face the quantised harmonic solution, so a
 /// point on a cube edge or corner has the same representation from both faces.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct PatchMap {
     /// The working mesh the map is built on.
     pub mesh: WorkingMesh,

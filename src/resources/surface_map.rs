@@ -22,7 +22,7 @@ pub trait CubeSurfaceMap: Send + Sync + std::fmt::Debug {
 }
 
 /// One surface point together with its position on the cube boundary.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SurfaceSample {
     /// Position on ∂[0,1]³.
     pub cube: DVec3,

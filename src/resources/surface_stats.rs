@@ -5,7 +5,7 @@ use glam::DVec3;
 use crate::access::{Fingerprint, Fingerprinter};
 
 /// Area, volume and triangle quality of the input surface, and the self-intersection screen.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SurfaceStats {
     /// Vertices.
     pub vertices: usize,

@@ -32,11 +32,7 @@ pub fn run_checked(engine: &mut Engine, desc: &StageDesc) -> Result<(Data, Stage
     let config = engine.config().clone();
     engine.edit(desc.writes, |world, res| {
         let before = fingerprints(world, res);
-        let mut ctx = Ctx {
-            world,
-            res,
-            config: &config,
-        };
+        let mut ctx = Ctx::new(world, res, &config);
         let report = (desc.run)(&mut ctx).map_err(|e| e.to_string())?;
         let after = fingerprints(world, res);
         Ok((changed(&before, &after), report))

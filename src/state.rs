@@ -1,0 +1,704 @@
+//! Resumable engine state: save after a run, load later and re-run from any stage.
+//!
+//! A state file is a fixed 40-byte header followed by the payload (all integers
+//! little-endian):
+//!
+//! | bytes  | field                                                        |
+//! |--------|--------------------------------------------------------------|
+//! | 0..8   | magic `TSOLIDST`                                             |
+//! | 8..12  | format version `u32` ([`FORMAT_VERSION`])                    |
+//! | 12..24 | crate version that wrote it: major, minor, patch (`u32` each) |
+//! | 24..32 | payload length in bytes (`u64`)                               |
+//! | 32..40 | FNV-1a 64 checksum of the payload (`u64`)                     |
+//! | 40..   | payload                                                      |
+//!
+//! The payload is, in the compact binary serde encoding of [`codec`]: the config, the
+//! revision counters (so [`Engine::run_stale`] after a load re-runs exactly what it would
+//! have re-run before the save), the per-stage diagnostics, the embedder's input info, the
+//! resources, and the hecs world (hecs `column-serialize`, entity ids preserved, one column
+//! per component type of the registry `components::for_each_component!`). The profile,
+//! thread pool and progress receiver are not saved: a loaded engine starts with a fresh
+//! profile, so the profile of a re-run shows exactly the stages that re-ran.
+//!
+//! Loading checks, in order: magic, format version, header and payload length, checksum,
+//! then decodes; every failure is a named [`StateError`], never a panic.
+
+pub mod codec;
+
+use std::any::TypeId;
+use std::io::{Read, Write};
+use std::sync::Arc;
+
+use hecs::serialize::column::{
+    self, deserialize_column, try_serialize, try_serialize_id, DeserializeContext, SerializeContext,
+};
+use hecs::{Archetype, ColumnBatchBuilder, ColumnBatchType, World};
+use serde::ser::SerializeTuple;
+use serde::{Deserialize, Serialize};
+
+use crate::access::{Data, Fingerprinter, Revisions};
+use crate::config::Config;
+use crate::engine::Engine;
+use crate::error::Error;
+use crate::mesh::InputMesh;
+use crate::profile::Profile;
+use crate::progress::NoProgress;
+use crate::report::InputInfo;
+use crate::resources::{
+    Corners, CubeEdgePaths, CubeSurfaceMap, OctreeIndex, OctreeReport, PatchMap, Patches,
+    Resources, SurfaceStats,
+};
+use crate::stage::{Diagnostic, StageId};
+use codec::CodecError;
+
+/// The first 8 bytes of every state file.
+pub const MAGIC: [u8; 8] = *b"TSOLIDST";
+/// The payload layout version this build reads and writes.
+pub const FORMAT_VERSION: u32 = 1;
+/// Header size in bytes.
+pub const HEADER_LEN: usize = 40;
+
+/// Why a state file cannot be written or read.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum StateError {
+    /// The file does not start with `TSOLIDST`.
+    #[error("not a tsolid state file: magic bytes {found:02x?}, expected \"TSOLIDST\"")]
+    BadMagic {
+        /// The first (up to 8) bytes found.
+        found: Vec<u8>,
+    },
+    /// The file was written in another format version.
+    #[error("state file format version {found} is not supported (this tsolid {crate_version} reads version {supported}; the file was written by tsolid {writer})")]
+    UnsupportedVersion {
+        /// The version in the file.
+        found: u32,
+        /// The version this build reads.
+        supported: u32,
+        /// The crate version that wrote the file.
+        writer: String,
+        /// This crate's version.
+        crate_version: &'static str,
+    },
+    /// Fewer bytes than the header and payload length announce.
+    #[error("state file truncated: expected {expected} bytes, found {actual}")]
+    Truncated {
+        /// Bytes the header announces (or the header length).
+        expected: u64,
+        /// Bytes present.
+        actual: u64,
+    },
+    /// More bytes than the payload length announces.
+    #[error("state file has trailing data: expected {expected} bytes, found {actual}")]
+    TrailingBytes {
+        /// Bytes the header announces.
+        expected: u64,
+        /// Bytes present.
+        actual: u64,
+    },
+    /// The payload does not match the checksum in the header.
+    #[error("state file corrupted: payload checksum {actual:#018x}, header says {expected:#018x}")]
+    ChecksumMismatch {
+        /// The checksum in the header.
+        expected: u64,
+        /// The checksum of the payload read.
+        actual: u64,
+    },
+    /// The payload passed the checksum but does not decode.
+    #[error("state file payload malformed in {part} at byte {offset}: {message}")]
+    Malformed {
+        /// Which part of the payload (`config`, `world`, …).
+        part: &'static str,
+        /// Byte offset into the payload.
+        offset: u64,
+        /// What the decoder said.
+        message: String,
+    },
+    /// The world holds a component type missing from the component registry.
+    #[error("cannot save: an archetype of {entities} entities has {components} component types but only {registered} are in the registry (add the new component to components::for_each_component!)")]
+    UnregisteredComponent {
+        /// Entities of the archetype.
+        entities: u32,
+        /// Component types of the archetype.
+        components: usize,
+        /// Of which registered.
+        registered: usize,
+    },
+    /// The surface map is an embedder's own map, not the `PatchMap` of `map_patches`.
+    #[error("cannot save: the surface map {map} is not the PatchMap written by map_patches (embedder-supplied maps cannot be serialized)")]
+    UnsavableSurfaceMap {
+        /// The map's `Debug` type name (first word).
+        map: String,
+    },
+    /// Writing or reading the file failed.
+    #[error("state file I/O failed: {0}")]
+    Io(String),
+}
+
+impl StateError {
+    /// Whether the file is at fault (CLI exit code 1) rather than the engine (exit code 3).
+    pub fn is_bad_file(&self) -> bool {
+        !matches!(
+            self,
+            StateError::UnregisteredComponent { .. } | StateError::UnsavableSurfaceMap { .. }
+        )
+    }
+}
+
+impl From<StateError> for Error {
+    fn from(e: StateError) -> Self {
+        Error::State(e)
+    }
+}
+
+macro_rules! define_registry {
+    ($($name:ident),* $(,)?) => {
+        /// On-disk id of a component type: its position in the registry.
+        #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+        enum ComponentId {
+            $($name),*
+        }
+
+        /// Names of every registered component type, in registry order.
+        pub const REGISTERED_COMPONENTS: &[&str] = &[$(stringify!($name)),*];
+
+        fn registered_type_ids() -> Vec<TypeId> {
+            vec![$(TypeId::of::<crate::components::$name>()),*]
+        }
+
+        impl SerializeContext for Registry {
+            fn component_count(&self, archetype: &Archetype) -> usize {
+                let mut n = 0;
+                $(n += usize::from(archetype.has::<crate::components::$name>());)*
+                n
+            }
+
+            fn serialize_component_ids<S: SerializeTuple>(
+                &mut self,
+                archetype: &Archetype,
+                mut out: S,
+            ) -> Result<S::Ok, S::Error> {
+                $(try_serialize_id::<crate::components::$name, _, _>(
+                    archetype,
+                    &ComponentId::$name,
+                    &mut out,
+                )?;)*
+                out.end()
+            }
+
+            fn serialize_components<S: SerializeTuple>(
+                &mut self,
+                archetype: &Archetype,
+                mut out: S,
+            ) -> Result<S::Ok, S::Error> {
+                $(try_serialize::<crate::components::$name, _>(archetype, &mut out)?;)*
+                out.end()
+            }
+        }
+
+        impl DeserializeContext for Registry {
+            fn deserialize_component_ids<'de, A: serde::de::SeqAccess<'de>>(
+                &mut self,
+                mut seq: A,
+            ) -> Result<ColumnBatchType, A::Error> {
+                self.components.clear();
+                let mut batch = ColumnBatchType::new();
+                while let Some(id) = seq.next_element::<ComponentId>()? {
+                    if self.components.contains(&id) {
+                        return Err(serde::de::Error::custom(format!(
+                            "component {id:?} listed twice in one archetype"
+                        )));
+                    }
+                    match id {
+                        $(ComponentId::$name => {
+                            batch.add::<crate::components::$name>();
+                        })*
+                    }
+                    self.components.push(id);
+                }
+                Ok(batch)
+            }
+
+            fn deserialize_components<'de, A: serde::de::SeqAccess<'de>>(
+                &mut self,
+                entity_count: u32,
+                mut seq: A,
+                batch: &mut ColumnBatchBuilder,
+            ) -> Result<(), A::Error> {
+                for id in &self.components {
+                    match id {
+                        $(ComponentId::$name => deserialize_column::<
+                            crate::components::$name,
+                            _,
+                        >(entity_count, &mut seq, batch)?,)*
+                    }
+                }
+                Ok(())
+            }
+        }
+    };
+}
+
+/// The hecs (de)serialization context over the component registry.
+#[derive(Default)]
+struct Registry {
+    components: Vec<ComponentId>,
+}
+
+crate::components::for_each_component!(define_registry);
+
+/// Checks that every component type of every non-empty archetype is registered.
+pub fn check_registered(world: &World) -> Result<(), StateError> {
+    let registered = registered_type_ids();
+    for archetype in world.archetypes().filter(|a| !a.is_empty()) {
+        let components = archetype.component_types().len();
+        let known = archetype
+            .component_types()
+            .filter(|t| registered.contains(t))
+            .count();
+        if known != components {
+            return Err(StateError::UnregisteredComponent {
+                entities: archetype.len(),
+                components,
+                registered: known,
+            });
+        }
+    }
+    Ok(())
+}
+
+struct WorldRef<'a>(&'a World);
+
+impl Serialize for WorldRef<'_> {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        column::serialize(self.0, &mut Registry::default(), s)
+    }
+}
+
+struct WorldOwned(World);
+
+impl<'de> Deserialize<'de> for WorldOwned {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        column::deserialize(&mut Registry::default(), d).map(WorldOwned)
+    }
+}
+
+/// Which surface map the resources hold.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+enum SurfaceMapKind {
+    /// None yet.
+    Absent,
+    /// The same `Arc` as `patch_map`.
+    PatchMap,
+}
+
+/// The resources as written (borrowed). The field list mirrors [`Resources`]; `save` and
+/// `load` destructure `Resources` exhaustively, so a new resource field fails to compile until
+/// it is added here and in [`ResourcesOwned`].
+#[derive(Serialize)]
+struct ResourcesRef<'a> {
+    input_mesh: &'a InputMesh,
+    surface_stats: &'a Option<SurfaceStats>,
+    surface_map: SurfaceMapKind,
+    corners: &'a Option<Corners>,
+    cube_edge_paths: &'a Option<CubeEdgePaths>,
+    patches: &'a Option<Patches>,
+    patch_map: Option<&'a PatchMap>,
+    octree_index: &'a Option<OctreeIndex>,
+    octree_report: &'a Option<OctreeReport>,
+}
+
+/// The resources as read.
+#[derive(Deserialize)]
+struct ResourcesOwned {
+    input_mesh: InputMesh,
+    surface_stats: Option<SurfaceStats>,
+    surface_map: SurfaceMapKind,
+    corners: Option<Corners>,
+    cube_edge_paths: Option<CubeEdgePaths>,
+    patches: Option<Patches>,
+    patch_map: Option<PatchMap>,
+    octree_index: Option<OctreeIndex>,
+    octree_report: Option<OctreeReport>,
+}
+
+fn resources_ref(res: &Resources) -> Result<ResourcesRef<'_>, StateError> {
+    let Resources {
+        input_mesh,
+        surface_stats,
+        surface_map,
+        corners,
+        cube_edge_paths,
+        patches,
+        patch_map,
+        octree_index,
+        octree_report,
+    } = res;
+    let surface_map = match (surface_map, patch_map) {
+        (None, _) => SurfaceMapKind::Absent,
+        (Some(map), Some(patch)) if same_map(map, patch) => SurfaceMapKind::PatchMap,
+        (Some(map), _) => {
+            let name = format!("{map:?}");
+            let name = name
+                .split(|c: char| !c.is_alphanumeric() && c != '_')
+                .next()
+                .unwrap_or("")
+                .to_string();
+            return Err(StateError::UnsavableSurfaceMap { map: name });
+        }
+    };
+    Ok(ResourcesRef {
+        input_mesh,
+        surface_stats,
+        surface_map,
+        corners,
+        cube_edge_paths,
+        patches,
+        patch_map: patch_map.as_deref(),
+        octree_index,
+        octree_report,
+    })
+}
+
+fn same_map(map: &Arc<dyn CubeSurfaceMap>, patch: &Arc<PatchMap>) -> bool {
+    std::ptr::eq(
+        Arc::as_ptr(map) as *const u8,
+        Arc::as_ptr(patch) as *const u8,
+    )
+}
+
+fn resources_from(owned: ResourcesOwned) -> Result<Resources, StateError> {
+    let ResourcesOwned {
+        input_mesh,
+        surface_stats,
+        surface_map,
+        corners,
+        cube_edge_paths,
+        patches,
+        patch_map,
+        octree_index,
+        octree_report,
+    } = owned;
+    let patch_map = patch_map.map(Arc::new);
+    let surface_map: Option<Arc<dyn CubeSurfaceMap>> = match (surface_map, &patch_map) {
+        (SurfaceMapKind::Absent, _) => None,
+        (SurfaceMapKind::PatchMap, Some(map)) => Some(Arc::clone(map) as Arc<dyn CubeSurfaceMap>),
+        (SurfaceMapKind::PatchMap, None) => {
+            return Err(StateError::Malformed {
+                part: "resources",
+                offset: 0,
+                message: "the surface map is the patch map, but no patch map is stored".into(),
+            })
+        }
+    };
+    Ok(Resources {
+        input_mesh,
+        surface_stats,
+        surface_map,
+        corners,
+        cube_edge_paths,
+        patches,
+        patch_map,
+        octree_index,
+        octree_report,
+    })
+}
+
+/// The payload's parts in order, each decoded on its own so that errors name the part.
+const PARTS: [&str; 6] = [
+    "config",
+    "revisions",
+    "diagnostics",
+    "input_info",
+    "resources",
+    "world",
+];
+
+fn encode<T: Serialize + ?Sized>(out: &mut Vec<u8>, value: &T) -> Result<(), StateError> {
+    codec::encode_with(out, |enc| value.serialize(enc))
+        .map_err(|e| StateError::Io(format!("cannot encode the state: {}", e.message)))
+}
+
+/// The payload of `engine` (everything after the header).
+pub fn payload(engine: &Engine) -> Result<Vec<u8>, StateError> {
+    check_registered(&engine.world)?;
+    let resources = resources_ref(&engine.res)?;
+    let mut out = Vec::new();
+    encode(&mut out, &engine.config)?;
+    encode(&mut out, &engine.revisions)?;
+    encode(&mut out, &engine.diagnostics)?;
+    encode(&mut out, &engine.input_info)?;
+    encode(&mut out, &resources)?;
+    encode(&mut out, &WorldRef(&engine.world))?;
+    Ok(out)
+}
+
+/// FNV-1a 64 of `bytes`.
+pub fn checksum(bytes: &[u8]) -> u64 {
+    let mut h = Fingerprinter::new();
+    h.bytes(bytes);
+    h.finish()
+}
+
+fn crate_version() -> [u32; 3] {
+    [
+        env!("CARGO_PKG_VERSION_MAJOR"),
+        env!("CARGO_PKG_VERSION_MINOR"),
+        env!("CARGO_PKG_VERSION_PATCH"),
+    ]
+    .map(|v| v.parse().unwrap_or(0))
+}
+
+/// The complete state file of `engine`: header and payload.
+pub fn to_bytes(engine: &Engine) -> Result<Vec<u8>, StateError> {
+    let payload = payload(engine)?;
+    let mut out = Vec::with_capacity(HEADER_LEN + payload.len());
+    out.extend_from_slice(&MAGIC);
+    out.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
+    for v in crate_version() {
+        out.extend_from_slice(&v.to_le_bytes());
+    }
+    out.extend_from_slice(&(payload.len() as u64).to_le_bytes());
+    out.extend_from_slice(&checksum(&payload).to_le_bytes());
+    out.extend_from_slice(&payload);
+    Ok(out)
+}
+
+fn u32_at(bytes: &[u8], at: usize) -> u32 {
+    let mut b = [0u8; 4];
+    b.copy_from_slice(&bytes[at..at + 4]);
+    u32::from_le_bytes(b)
+}
+
+fn u64_at(bytes: &[u8], at: usize) -> u64 {
+    let mut b = [0u8; 8];
+    b.copy_from_slice(&bytes[at..at + 8]);
+    u64::from_le_bytes(b)
+}
+
+/// Checks the header of a complete state file and returns its payload.
+pub fn check_header(bytes: &[u8]) -> Result<&[u8], StateError> {
+    let n = bytes.len() as u64;
+    let magic_len = bytes.len().min(MAGIC.len());
+    if bytes[..magic_len] != MAGIC[..magic_len] {
+        return Err(StateError::BadMagic {
+            found: bytes[..magic_len].to_vec(),
+        });
+    }
+    if bytes.len() < 12 {
+        return Err(StateError::Truncated {
+            expected: HEADER_LEN as u64,
+            actual: n,
+        });
+    }
+    let found = u32_at(bytes, 8);
+    if found != FORMAT_VERSION {
+        let writer = if bytes.len() >= 24 {
+            let [a, b, c] = [12, 16, 20].map(|at| u32_at(bytes, at));
+            format!("{a}.{b}.{c}")
+        } else {
+            "unknown".to_string()
+        };
+        return Err(StateError::UnsupportedVersion {
+            found,
+            supported: FORMAT_VERSION,
+            writer,
+            crate_version: env!("CARGO_PKG_VERSION"),
+        });
+    }
+    if bytes.len() < HEADER_LEN {
+        return Err(StateError::Truncated {
+            expected: HEADER_LEN as u64,
+            actual: n,
+        });
+    }
+    let payload_len = u64_at(bytes, 24);
+    let expected = (HEADER_LEN as u64).saturating_add(payload_len);
+    if n < expected {
+        return Err(StateError::Truncated {
+            expected,
+            actual: n,
+        });
+    }
+    if n > expected {
+        return Err(StateError::TrailingBytes {
+            expected,
+            actual: n,
+        });
+    }
+    let payload = &bytes[HEADER_LEN..];
+    let expected_sum = u64_at(bytes, 32);
+    let actual_sum = checksum(payload);
+    if expected_sum != actual_sum {
+        return Err(StateError::ChecksumMismatch {
+            expected: expected_sum,
+            actual: actual_sum,
+        });
+    }
+    Ok(payload)
+}
+
+fn malformed(part: &'static str, e: CodecError) -> StateError {
+    StateError::Malformed {
+        part,
+        offset: e.offset as u64,
+        message: e.message,
+    }
+}
+
+fn decode<'de, T: Deserialize<'de>>(
+    payload: &'de [u8],
+    pos: &mut usize,
+    part: &'static str,
+) -> Result<T, StateError> {
+    codec::decode_seed(payload, pos, std::marker::PhantomData::<T>).map_err(|e| malformed(part, e))
+}
+
+/// An engine from a complete state file (header and payload).
+pub fn from_bytes(bytes: &[u8]) -> Result<Engine, Error> {
+    let payload = check_header(bytes)?;
+    let mut pos = 0;
+    let config: Config = decode(payload, &mut pos, PARTS[0])?;
+    let revisions: Revisions = decode(payload, &mut pos, PARTS[1])?;
+    let diagnostics: Vec<(StageId, Diagnostic)> = decode(payload, &mut pos, PARTS[2])?;
+    let input_info: Option<InputInfo> = decode(payload, &mut pos, PARTS[3])?;
+    let resources: ResourcesOwned = decode(payload, &mut pos, PARTS[4])?;
+    let world: WorldOwned = decode(payload, &mut pos, PARTS[5])?;
+    if pos != payload.len() {
+        return Err(StateError::Malformed {
+            part: "world",
+            offset: pos as u64,
+            message: format!("{} bytes after the world", payload.len() - pos),
+        }
+        .into());
+    }
+    let shape_ok = revisions.written_at.len() == Data::COUNT
+        && revisions.ran_at.len() == StageId::ALL.len()
+        && revisions.config_dirty.len() == StageId::ALL.len();
+    if !shape_ok {
+        return Err(StateError::Malformed {
+            part: "revisions",
+            offset: 0,
+            message: format!(
+                "counters for {} data bits and {} stages, expected {} and {}",
+                revisions.written_at.len(),
+                revisions.ran_at.len(),
+                Data::COUNT,
+                StageId::ALL.len()
+            ),
+        }
+        .into());
+    }
+    config.validate()?;
+    Ok(Engine {
+        world: world.0,
+        res: resources_from(resources)?,
+        config,
+        revisions,
+        profile: Profile::default(),
+        pool: None,
+        diagnostics,
+        progress: Arc::new(NoProgress),
+        input_info,
+    })
+}
+
+impl Engine {
+    /// Writes the engine's state (see [`crate::state`] for the format) to `w`.
+    ///
+    /// Fails with [`StateError::UnsavableSurfaceMap`] when the surface map is an embedder's
+    /// own map, and [`StateError::UnregisteredComponent`] when the world holds a component
+    /// type missing from the component registry.
+    pub fn save_state(&self, mut w: impl Write) -> Result<(), Error> {
+        let bytes = to_bytes(self)?;
+        w.write_all(&bytes)
+            .and_then(|()| w.flush())
+            .map_err(|e| StateError::Io(e.to_string()).into())
+    }
+
+    /// An engine from a state written by [`Engine::save_state`]: same world (entity ids
+    /// included), resources, config, revisions and diagnostics; a fresh profile, no thread
+    /// pool and no progress receiver. Any byte string that is not such a state gives a
+    /// [`StateError`] (inside [`Error::State`]), never a panic.
+    ///
+    /// ```
+    /// # use tsolid::{Config, Engine, StageId};
+    /// # let mesh = tsolid::mesh::fixtures::icosphere(1);
+    /// let mut engine = Engine::new(mesh, Config::paper_defaults())?;
+    /// engine.run_until(StageId::SelectCorners)?;
+    /// let mut bytes = Vec::new();
+    /// engine.save_state(&mut bytes)?;
+    /// let mut loaded = Engine::load_state(bytes.as_slice())?;
+    /// loaded.run_stale()?;
+    /// // The loaded engine resumes: the two saved stages do not run again.
+    /// assert_eq!(loaded.profile().stats(StageId::ScreenMesh).runs, 0);
+    /// assert_eq!(loaded.profile().stats(StageId::TraceCubeEdges).runs, 1);
+    /// # Ok::<(), tsolid::Error>(())
+    /// ```
+    pub fn load_state(mut r: impl Read) -> Result<Engine, Error> {
+        let mut bytes = Vec::new();
+        r.read_to_end(&mut bytes)
+            .map_err(|e| StateError::Io(e.to_string()))?;
+        from_bytes(&bytes)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every type defined in `src/components/` must be in the registry (or a world holding
+    /// it could not be saved).
+    #[test]
+    fn every_component_type_is_registered() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src/components");
+        let mut missing = Vec::new();
+        let mut seen = 0;
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let text = std::fs::read_to_string(entry.unwrap().path()).unwrap();
+            for line in text.lines() {
+                let line = line.trim_start();
+                let rest = line
+                    .strip_prefix("pub struct ")
+                    .or_else(|| line.strip_prefix("pub enum "));
+                if let Some(rest) = rest {
+                    let name: String = rest
+                        .chars()
+                        .take_while(|c| c.is_alphanumeric() || *c == '_')
+                        .collect();
+                    seen += 1;
+                    if !REGISTERED_COMPONENTS.contains(&name.as_str()) {
+                        missing.push(name);
+                    }
+                }
+            }
+        }
+        assert!(seen >= REGISTERED_COMPONENTS.len(), "scanned {seen} types");
+        assert!(
+            missing.is_empty(),
+            "not in for_each_component!: {missing:?}"
+        );
+    }
+
+    #[test]
+    fn header_errors_name_the_numbers() {
+        assert!(matches!(
+            check_header(b"TSOLIDSX"),
+            Err(StateError::BadMagic { .. })
+        ));
+        assert_eq!(
+            check_header(b"TSOL"),
+            Err(StateError::Truncated {
+                expected: HEADER_LEN as u64,
+                actual: 4
+            })
+        );
+        let mut bytes = MAGIC.to_vec();
+        bytes.extend_from_slice(&7u32.to_le_bytes());
+        match check_header(&bytes) {
+            Err(StateError::UnsupportedVersion {
+                found, supported, ..
+            }) => assert_eq!((found, supported), (7, FORMAT_VERSION)),
+            other => panic!("{other:?}"),
+        }
+    }
+}

@@ -1,0 +1,643 @@
+//! A compact, non-self-describing binary serde format for state files.
+//!
+//! Little-endian fixed-width integers and floats (exact bit patterns), `u8` booleans and
+//! option tags, `u32` enum variant indices, `u64` lengths before sequences, maps, strings and
+//! byte strings; structs and tuples are their fields in order with no framing. The reader
+//! never trusts a length: a sequence that claims more elements than bytes remain is rejected
+//! before anything is allocated, so no byte string makes it panic or allocate unboundedly.
+
+use serde::de::{self, DeserializeSeed, IntoDeserializer, Visitor};
+use serde::ser::{self, Serialize};
+
+/// A decoding or encoding failure, with the payload offset where it happened.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("at payload byte {offset}: {message}")]
+pub struct CodecError {
+    /// Byte offset into the payload (0 for encoding errors).
+    pub offset: usize,
+    /// What went wrong (serde's message).
+    pub message: String,
+}
+
+impl ser::Error for CodecError {
+    fn custom<T: std::fmt::Display>(msg: T) -> Self {
+        CodecError {
+            offset: 0,
+            message: msg.to_string(),
+        }
+    }
+}
+
+impl de::Error for CodecError {
+    fn custom<T: std::fmt::Display>(msg: T) -> Self {
+        CodecError {
+            offset: usize::MAX,
+            message: msg.to_string(),
+        }
+    }
+}
+
+/// Encodes `value` into bytes.
+pub fn to_bytes<T: Serialize + ?Sized>(value: &T) -> Result<Vec<u8>, CodecError> {
+    let mut out = Encoder { out: Vec::new() };
+    value.serialize(&mut out)?;
+    Ok(out.out)
+}
+
+/// Decodes a `T` from all of `bytes` (trailing bytes are an error).
+pub fn from_bytes<'de, T: serde::Deserialize<'de>>(bytes: &'de [u8]) -> Result<T, CodecError> {
+    let mut d = Decoder { bytes, pos: 0 };
+    let value = T::deserialize(&mut d).map_err(|e| d.locate(e))?;
+    if d.pos != bytes.len() {
+        return Err(CodecError {
+            offset: d.pos,
+            message: format!("{} trailing bytes", bytes.len() - d.pos),
+        });
+    }
+    Ok(value)
+}
+
+/// Decodes one value with a seed from `bytes[*pos..]`, advancing `pos`.
+pub fn decode_seed<'de, S: DeserializeSeed<'de>>(
+    bytes: &'de [u8],
+    pos: &mut usize,
+    seed: S,
+) -> Result<S::Value, CodecError> {
+    let mut d = Decoder { bytes, pos: *pos };
+    let value = seed.deserialize(&mut d).map_err(|e| d.locate(e))?;
+    *pos = d.pos;
+    Ok(value)
+}
+
+/// Encodes one value with a custom serializer function onto `out`.
+pub fn encode_with<F>(out: &mut Vec<u8>, f: F) -> Result<(), CodecError>
+where
+    F: for<'a> FnOnce(&'a mut Encoder) -> Result<(), CodecError>,
+{
+    let mut enc = Encoder {
+        out: std::mem::take(out),
+    };
+    let result = f(&mut enc);
+    *out = enc.out;
+    result
+}
+
+/// The writer half (a serde `Serializer`).
+pub struct Encoder {
+    out: Vec<u8>,
+}
+
+impl Encoder {
+    fn len(&mut self, n: usize) {
+        self.out.extend_from_slice(&(n as u64).to_le_bytes());
+    }
+}
+
+type Ok = Result<(), CodecError>;
+
+impl<'a> ser::Serializer for &'a mut Encoder {
+    type Ok = ();
+    type Error = CodecError;
+    type SerializeSeq = Self;
+    type SerializeTuple = Self;
+    type SerializeTupleStruct = Self;
+    type SerializeTupleVariant = Self;
+    type SerializeMap = Self;
+    type SerializeStruct = Self;
+    type SerializeStructVariant = Self;
+
+    fn is_human_readable(&self) -> bool {
+        false
+    }
+    fn serialize_bool(self, v: bool) -> Ok {
+        self.out.push(u8::from(v));
+        Ok(())
+    }
+    fn serialize_i8(self, v: i8) -> Ok {
+        self.out.extend_from_slice(&v.to_le_bytes());
+        Ok(())
+    }
+    fn serialize_i16(self, v: i16) -> Ok {
+        self.out.extend_from_slice(&v.to_le_bytes());
+        Ok(())
+    }
+    fn serialize_i32(self, v: i32) -> Ok {
+        self.out.extend_from_slice(&v.to_le_bytes());
+        Ok(())
+    }
+    fn serialize_i64(self, v: i64) -> Ok {
+        self.out.extend_from_slice(&v.to_le_bytes());
+        Ok(())
+    }
+    fn serialize_i128(self, v: i128) -> Ok {
+        self.out.extend_from_slice(&v.to_le_bytes());
+        Ok(())
+    }
+    fn serialize_u8(self, v: u8) -> Ok {
+        self.out.push(v);
+        Ok(())
+    }
+    fn serialize_u16(self, v: u16) -> Ok {
+        self.out.extend_from_slice(&v.to_le_bytes());
+        Ok(())
+    }
+    fn serialize_u32(self, v: u32) -> Ok {
+        self.out.extend_from_slice(&v.to_le_bytes());
+        Ok(())
+    }
+    fn serialize_u64(self, v: u64) -> Ok {
+        self.out.extend_from_slice(&v.to_le_bytes());
+        Ok(())
+    }
+    fn serialize_u128(self, v: u128) -> Ok {
+        self.out.extend_from_slice(&v.to_le_bytes());
+        Ok(())
+    }
+    fn serialize_f32(self, v: f32) -> Ok {
+        self.out.extend_from_slice(&v.to_bits().to_le_bytes());
+        Ok(())
+    }
+    fn serialize_f64(self, v: f64) -> Ok {
+        self.out.extend_from_slice(&v.to_bits().to_le_bytes());
+        Ok(())
+    }
+    fn serialize_char(self, v: char) -> Ok {
+        self.serialize_u32(u32::from(v))
+    }
+    fn serialize_str(self, v: &str) -> Ok {
+        self.serialize_bytes(v.as_bytes())
+    }
+    fn serialize_bytes(self, v: &[u8]) -> Ok {
+        self.len(v.len());
+        self.out.extend_from_slice(v);
+        Ok(())
+    }
+    fn serialize_none(self) -> Ok {
+        self.out.push(0);
+        Ok(())
+    }
+    fn serialize_some<T: Serialize + ?Sized>(self, value: &T) -> Ok {
+        self.out.push(1);
+        value.serialize(self)
+    }
+    fn serialize_unit(self) -> Ok {
+        Ok(())
+    }
+    fn serialize_unit_struct(self, _: &'static str) -> Ok {
+        Ok(())
+    }
+    fn serialize_unit_variant(self, _: &'static str, index: u32, _: &'static str) -> Ok {
+        self.serialize_u32(index)
+    }
+    fn serialize_newtype_struct<T: Serialize + ?Sized>(self, _: &'static str, value: &T) -> Ok {
+        value.serialize(self)
+    }
+    fn serialize_newtype_variant<T: Serialize + ?Sized>(
+        self,
+        _: &'static str,
+        index: u32,
+        _: &'static str,
+        value: &T,
+    ) -> Ok {
+        self.serialize_u32(index)?;
+        value.serialize(self)
+    }
+    fn serialize_seq(self, len: Option<usize>) -> Result<Self, CodecError> {
+        let len = len.ok_or_else(|| ser::Error::custom("sequence without a known length"))?;
+        self.len(len);
+        Ok(self)
+    }
+    fn serialize_tuple(self, _: usize) -> Result<Self, CodecError> {
+        Ok(self)
+    }
+    fn serialize_tuple_struct(self, _: &'static str, _: usize) -> Result<Self, CodecError> {
+        Ok(self)
+    }
+    fn serialize_tuple_variant(
+        self,
+        _: &'static str,
+        index: u32,
+        _: &'static str,
+        _: usize,
+    ) -> Result<Self, CodecError> {
+        self.serialize_u32(index)?;
+        Ok(self)
+    }
+    fn serialize_map(self, len: Option<usize>) -> Result<Self, CodecError> {
+        let len = len.ok_or_else(|| ser::Error::custom("map without a known length"))?;
+        self.len(len);
+        Ok(self)
+    }
+    fn serialize_struct(self, _: &'static str, _: usize) -> Result<Self, CodecError> {
+        Ok(self)
+    }
+    fn serialize_struct_variant(
+        self,
+        _: &'static str,
+        index: u32,
+        _: &'static str,
+        _: usize,
+    ) -> Result<Self, CodecError> {
+        self.serialize_u32(index)?;
+        Ok(self)
+    }
+}
+
+macro_rules! compound {
+    ($trait:ident, $method:ident $(, $key:ident)?) => {
+        impl ser::$trait for &mut Encoder {
+            type Ok = ();
+            type Error = CodecError;
+            fn $method<T: Serialize + ?Sized>(&mut self, $($key: &'static str,)? value: &T) -> Ok {
+                $(let _ = $key;)?
+                value.serialize(&mut **self)
+            }
+            fn end(self) -> Ok {
+                Ok(())
+            }
+        }
+    };
+}
+compound!(SerializeSeq, serialize_element);
+compound!(SerializeTuple, serialize_element);
+compound!(SerializeTupleStruct, serialize_field);
+compound!(SerializeTupleVariant, serialize_field);
+compound!(SerializeStruct, serialize_field, key);
+compound!(SerializeStructVariant, serialize_field, key);
+
+impl ser::SerializeMap for &mut Encoder {
+    type Ok = ();
+    type Error = CodecError;
+    fn serialize_key<T: Serialize + ?Sized>(&mut self, key: &T) -> Ok {
+        key.serialize(&mut **self)
+    }
+    fn serialize_value<T: Serialize + ?Sized>(&mut self, value: &T) -> Ok {
+        value.serialize(&mut **self)
+    }
+    fn end(self) -> Ok {
+        Ok(())
+    }
+}
+
+/// The reader half (a serde `Deserializer` over a byte slice).
+pub struct Decoder<'de> {
+    bytes: &'de [u8],
+    pos: usize,
+}
+
+impl<'de> Decoder<'de> {
+    fn err(&self, message: impl Into<String>) -> CodecError {
+        CodecError {
+            offset: self.pos,
+            message: message.into(),
+        }
+    }
+
+    /// Gives errors raised by visitors (offset unknown) the current offset.
+    fn locate(&self, mut e: CodecError) -> CodecError {
+        if e.offset == usize::MAX {
+            e.offset = self.pos;
+        }
+        e
+    }
+
+    fn take(&mut self, n: usize) -> Result<&'de [u8], CodecError> {
+        let remaining = self.bytes.len() - self.pos;
+        if n > remaining {
+            return Err(self.err(format!("need {n} bytes, {remaining} remain")));
+        }
+        let out = &self.bytes[self.pos..self.pos + n];
+        self.pos += n;
+        Ok(out)
+    }
+
+    fn array<const N: usize>(&mut self) -> Result<[u8; N], CodecError> {
+        let mut out = [0u8; N];
+        out.copy_from_slice(self.take(N)?);
+        Ok(out)
+    }
+
+    /// A length prefix, checked against the bytes that remain (every element of the
+    /// formats stored here takes at least one byte).
+    fn len(&mut self) -> Result<usize, CodecError> {
+        let n = u64::from_le_bytes(self.array()?);
+        let remaining = (self.bytes.len() - self.pos) as u64;
+        if n > remaining {
+            return Err(self.err(format!(
+                "length {n} exceeds the {remaining} bytes that remain"
+            )));
+        }
+        Ok(n as usize)
+    }
+
+    fn tag(&mut self) -> Result<bool, CodecError> {
+        match self.array::<1>()?[0] {
+            0 => Ok(false),
+            1 => Ok(true),
+            b => Err(self.err(format!("invalid bool or option tag {b}"))),
+        }
+    }
+}
+
+macro_rules! de_num {
+    ($($method:ident => $visit:ident, $t:ty;)*) => {$(
+        fn $method<V: Visitor<'de>>(self, visitor: V) -> Result<V::Value, CodecError> {
+            let v = <$t>::from_le_bytes(self.array()?);
+            visitor.$visit(v)
+        }
+    )*};
+}
+
+impl<'de> de::Deserializer<'de> for &mut Decoder<'de> {
+    type Error = CodecError;
+
+    fn is_human_readable(&self) -> bool {
+        false
+    }
+
+    fn deserialize_any<V: Visitor<'de>>(self, _: V) -> Result<V::Value, CodecError> {
+        Err(self.err("the state format is not self-describing"))
+    }
+
+    fn deserialize_bool<V: Visitor<'de>>(self, visitor: V) -> Result<V::Value, CodecError> {
+        let v = self.tag()?;
+        visitor.visit_bool(v)
+    }
+
+    de_num! {
+        deserialize_i8 => visit_i8, i8;
+        deserialize_i16 => visit_i16, i16;
+        deserialize_i32 => visit_i32, i32;
+        deserialize_i64 => visit_i64, i64;
+        deserialize_i128 => visit_i128, i128;
+        deserialize_u8 => visit_u8, u8;
+        deserialize_u16 => visit_u16, u16;
+        deserialize_u32 => visit_u32, u32;
+        deserialize_u64 => visit_u64, u64;
+        deserialize_u128 => visit_u128, u128;
+    }
+
+    fn deserialize_f32<V: Visitor<'de>>(self, visitor: V) -> Result<V::Value, CodecError> {
+        visitor.visit_f32(f32::from_bits(u32::from_le_bytes(self.array()?)))
+    }
+    fn deserialize_f64<V: Visitor<'de>>(self, visitor: V) -> Result<V::Value, CodecError> {
+        visitor.visit_f64(f64::from_bits(u64::from_le_bytes(self.array()?)))
+    }
+    fn deserialize_char<V: Visitor<'de>>(self, visitor: V) -> Result<V::Value, CodecError> {
+        let v = u32::from_le_bytes(self.array()?);
+        let c = char::from_u32(v).ok_or_else(|| self.err(format!("invalid char {v:#x}")))?;
+        visitor.visit_char(c)
+    }
+    fn deserialize_str<V: Visitor<'de>>(self, visitor: V) -> Result<V::Value, CodecError> {
+        let n = self.len()?;
+        let bytes = self.take(n)?;
+        let s = std::str::from_utf8(bytes).map_err(|e| self.err(format!("bad UTF-8: {e}")))?;
+        visitor.visit_borrowed_str(s)
+    }
+    fn deserialize_string<V: Visitor<'de>>(self, visitor: V) -> Result<V::Value, CodecError> {
+        self.deserialize_str(visitor)
+    }
+    fn deserialize_bytes<V: Visitor<'de>>(self, visitor: V) -> Result<V::Value, CodecError> {
+        let n = self.len()?;
+        visitor.visit_borrowed_bytes(self.take(n)?)
+    }
+    fn deserialize_byte_buf<V: Visitor<'de>>(self, visitor: V) -> Result<V::Value, CodecError> {
+        self.deserialize_bytes(visitor)
+    }
+    fn deserialize_option<V: Visitor<'de>>(self, visitor: V) -> Result<V::Value, CodecError> {
+        if self.tag()? {
+            visitor.visit_some(self)
+        } else {
+            visitor.visit_none()
+        }
+    }
+    fn deserialize_unit<V: Visitor<'de>>(self, visitor: V) -> Result<V::Value, CodecError> {
+        visitor.visit_unit()
+    }
+    fn deserialize_unit_struct<V: Visitor<'de>>(
+        self,
+        _: &'static str,
+        visitor: V,
+    ) -> Result<V::Value, CodecError> {
+        visitor.visit_unit()
+    }
+    fn deserialize_newtype_struct<V: Visitor<'de>>(
+        self,
+        _: &'static str,
+        visitor: V,
+    ) -> Result<V::Value, CodecError> {
+        visitor.visit_newtype_struct(self)
+    }
+    fn deserialize_seq<V: Visitor<'de>>(self, visitor: V) -> Result<V::Value, CodecError> {
+        let n = self.len()?;
+        visitor.visit_seq(Counted { d: self, left: n })
+    }
+    fn deserialize_tuple<V: Visitor<'de>>(
+        self,
+        len: usize,
+        visitor: V,
+    ) -> Result<V::Value, CodecError> {
+        visitor.visit_seq(Counted { d: self, left: len })
+    }
+    fn deserialize_tuple_struct<V: Visitor<'de>>(
+        self,
+        _: &'static str,
+        len: usize,
+        visitor: V,
+    ) -> Result<V::Value, CodecError> {
+        visitor.visit_seq(Counted { d: self, left: len })
+    }
+    fn deserialize_map<V: Visitor<'de>>(self, visitor: V) -> Result<V::Value, CodecError> {
+        let n = self.len()?;
+        visitor.visit_map(Counted { d: self, left: n })
+    }
+    fn deserialize_struct<V: Visitor<'de>>(
+        self,
+        _: &'static str,
+        fields: &'static [&'static str],
+        visitor: V,
+    ) -> Result<V::Value, CodecError> {
+        visitor.visit_seq(Counted {
+            d: self,
+            left: fields.len(),
+        })
+    }
+    fn deserialize_enum<V: Visitor<'de>>(
+        self,
+        _: &'static str,
+        _: &'static [&'static str],
+        visitor: V,
+    ) -> Result<V::Value, CodecError> {
+        visitor.visit_enum(self)
+    }
+    fn deserialize_identifier<V: Visitor<'de>>(self, visitor: V) -> Result<V::Value, CodecError> {
+        let v = u32::from_le_bytes(self.array()?);
+        visitor.visit_u32(v)
+    }
+    fn deserialize_ignored_any<V: Visitor<'de>>(self, _: V) -> Result<V::Value, CodecError> {
+        Err(self.err("the state format cannot skip unknown data"))
+    }
+}
+
+struct Counted<'a, 'de> {
+    d: &'a mut Decoder<'de>,
+    left: usize,
+}
+
+impl<'de> de::SeqAccess<'de> for Counted<'_, 'de> {
+    type Error = CodecError;
+    fn next_element_seed<T: DeserializeSeed<'de>>(
+        &mut self,
+        seed: T,
+    ) -> Result<Option<T::Value>, CodecError> {
+        if self.left == 0 {
+            return Ok(None);
+        }
+        self.left -= 1;
+        seed.deserialize(&mut *self.d).map(Some)
+    }
+    fn size_hint(&self) -> Option<usize> {
+        // Capped: a hint is used to pre-allocate, and lengths are already checked against
+        // the remaining bytes, but a tuple length comes from the caller.
+        Some(self.left.min(4096))
+    }
+}
+
+impl<'de> de::MapAccess<'de> for Counted<'_, 'de> {
+    type Error = CodecError;
+    fn next_key_seed<K: DeserializeSeed<'de>>(
+        &mut self,
+        seed: K,
+    ) -> Result<Option<K::Value>, CodecError> {
+        if self.left == 0 {
+            return Ok(None);
+        }
+        self.left -= 1;
+        seed.deserialize(&mut *self.d).map(Some)
+    }
+    fn next_value_seed<V: DeserializeSeed<'de>>(
+        &mut self,
+        seed: V,
+    ) -> Result<V::Value, CodecError> {
+        seed.deserialize(&mut *self.d)
+    }
+    fn size_hint(&self) -> Option<usize> {
+        Some(self.left.min(4096))
+    }
+}
+
+impl<'de> de::EnumAccess<'de> for &mut Decoder<'de> {
+    type Error = CodecError;
+    type Variant = Self;
+    fn variant_seed<V: DeserializeSeed<'de>>(
+        self,
+        seed: V,
+    ) -> Result<(V::Value, Self), CodecError> {
+        let index = u32::from_le_bytes(self.array()?);
+        let de: de::value::U32Deserializer<CodecError> = index.into_deserializer();
+        let value = seed.deserialize(de).map_err(|e| self.locate(e))?;
+        Ok((value, self))
+    }
+}
+
+impl<'de> de::VariantAccess<'de> for &mut Decoder<'de> {
+    type Error = CodecError;
+    fn unit_variant(self) -> Result<(), CodecError> {
+        Ok(())
+    }
+    fn newtype_variant_seed<T: DeserializeSeed<'de>>(
+        self,
+        seed: T,
+    ) -> Result<T::Value, CodecError> {
+        seed.deserialize(self)
+    }
+    fn tuple_variant<V: Visitor<'de>>(
+        self,
+        len: usize,
+        visitor: V,
+    ) -> Result<V::Value, CodecError> {
+        visitor.visit_seq(Counted { d: self, left: len })
+    }
+    fn struct_variant<V: Visitor<'de>>(
+        self,
+        fields: &'static [&'static str],
+        visitor: V,
+    ) -> Result<V::Value, CodecError> {
+        visitor.visit_seq(Counted {
+            d: self,
+            left: fields.len(),
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[derive(Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+    enum Kind {
+        A,
+        B(u8),
+        C { x: f64, y: Option<i32> },
+    }
+
+    #[derive(Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+    struct Sample {
+        n: u64,
+        name: String,
+        v: Vec<[f64; 3]>,
+        kinds: Vec<Kind>,
+        pair: (bool, char),
+        map: std::collections::BTreeMap<u32, String>,
+    }
+
+    fn sample() -> Sample {
+        Sample {
+            n: u64::MAX - 3,
+            name: "héllo".into(),
+            v: vec![[1.0, -0.0, f64::MIN_POSITIVE], [f64::INFINITY, 2.5, 1e300]],
+            kinds: vec![
+                Kind::A,
+                Kind::B(7),
+                Kind::C {
+                    x: 0.1,
+                    y: Some(-4),
+                },
+            ],
+            pair: (true, 'ß'),
+            map: [(3, "three".to_string()), (9, String::new())].into(),
+        }
+    }
+
+    #[test]
+    fn round_trips_bit_exactly() {
+        let s = sample();
+        let bytes = to_bytes(&s).unwrap();
+        let back: Sample = from_bytes(&bytes).unwrap();
+        assert_eq!(back, s);
+        assert_eq!(back.v[0][1].to_bits(), (-0.0f64).to_bits());
+        assert_eq!(to_bytes(&back).unwrap(), bytes);
+    }
+
+    #[test]
+    fn every_truncation_is_an_error_with_an_offset() {
+        let bytes = to_bytes(&sample()).unwrap();
+        for cut in 0..bytes.len() {
+            let err = from_bytes::<Sample>(&bytes[..cut]).unwrap_err();
+            assert!(err.offset <= cut, "offset {} past cut {cut}", err.offset);
+        }
+        let mut longer = bytes.clone();
+        longer.push(0);
+        let err = from_bytes::<Sample>(&longer).unwrap_err();
+        assert_eq!(err.offset, bytes.len());
+    }
+
+    #[test]
+    fn huge_lengths_are_rejected_before_allocating() {
+        let mut bytes = to_bytes(&Vec::<u64>::new()).unwrap();
+        bytes[..8].copy_from_slice(&u64::MAX.to_le_bytes());
+        let err = from_bytes::<Vec<u64>>(&bytes).unwrap_err();
+        assert_eq!(err.offset, 8);
+        assert!(err.message.contains("exceeds"), "{}", err.message);
+    }
+}
