@@ -9,7 +9,7 @@
 //! | 8..12  | format version `u32` ([`FORMAT_VERSION`])                    |
 //! | 12..24 | crate version that wrote it: major, minor, patch (`u32` each) |
 //! | 24..32 | payload length in bytes (`u64`)                               |
-//! | 32..40 | FNV-1a 64 checksum of the payload (`u64`)                     |
+//! | 32..40 | FNV-1a 64 checksum of bytes 0..32 and the payload (`u64`)     |
 //! | 40..   | payload                                                      |
 //!
 //! The payload is, in the compact binary serde encoding of [`codec`]: the config, the
@@ -432,10 +432,12 @@ pub fn payload(engine: &Engine) -> Result<Vec<u8>, StateError> {
     Ok(out)
 }
 
-/// FNV-1a 64 of `bytes`.
-pub fn checksum(bytes: &[u8]) -> u64 {
+/// FNV-1a 64 of the first 32 header bytes followed by the payload (so a flipped crate
+/// version is caught too).
+pub fn checksum(header: &[u8], payload: &[u8]) -> u64 {
     let mut h = Fingerprinter::new();
-    h.bytes(bytes);
+    h.bytes(&header[..header.len().min(32)]);
+    h.bytes(payload);
     h.finish()
 }
 
@@ -458,7 +460,8 @@ pub fn to_bytes(engine: &Engine) -> Result<Vec<u8>, StateError> {
         out.extend_from_slice(&v.to_le_bytes());
     }
     out.extend_from_slice(&(payload.len() as u64).to_le_bytes());
-    out.extend_from_slice(&checksum(&payload).to_le_bytes());
+    let sum = checksum(&out, &payload);
+    out.extend_from_slice(&sum.to_le_bytes());
     out.extend_from_slice(&payload);
     Ok(out)
 }
@@ -527,7 +530,7 @@ pub fn check_header(bytes: &[u8]) -> Result<&[u8], StateError> {
     }
     let payload = &bytes[HEADER_LEN..];
     let expected_sum = u64_at(bytes, 32);
-    let actual_sum = checksum(payload);
+    let actual_sum = checksum(&bytes[..32], payload);
     if expected_sum != actual_sum {
         return Err(StateError::ChecksumMismatch {
             expected: expected_sum,
