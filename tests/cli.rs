@@ -99,3 +99,192 @@ fn stages_lists_every_stage() {
         assert!(stdout.contains(desc.id.name()), "{stdout}");
     }
 }
+
+/// report.json without the timing sections, and the per-stage run counts.
+fn report_parts(dir: &std::path::Path) -> (String, Vec<(String, u64)>) {
+    let text = std::fs::read_to_string(dir.join("report.json")).expect("report written");
+    let mut report: serde_json::Value = serde_json::from_str(&text).expect("valid JSON");
+    let obj = report.as_object_mut().expect("object");
+    let stages = obj.remove("stages").expect("stages section");
+    obj.remove("total_seconds");
+    let runs = stages
+        .as_array()
+        .expect("array")
+        .iter()
+        .map(|s| {
+            (
+                s["stage"].as_str().expect("name").to_string(),
+                s["runs"].as_u64().expect("runs"),
+            )
+        })
+        .collect();
+    (
+        serde_json::to_string_pretty(&report).expect("serialises"),
+        runs,
+    )
+}
+
+fn build_duck(out: &std::path::Path, extra: &[&str]) {
+    let output = tsolid()
+        .args(["build", "--quiet", "-o"])
+        .arg(out)
+        .arg(common::data_path("meshes/paper/duck_319.obj"))
+        .args(extra)
+        .output()
+        .expect("binary runs");
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+}
+
+fn assert_same_files(a: &std::path::Path, b: &std::path::Path, what: &str) {
+    for name in ["tmesh.vtu", "patches.vtu", "cube_map.obj"] {
+        let (fa, fb) = (std::fs::read(a.join(name)), std::fs::read(b.join(name)));
+        assert!(
+            fa.as_ref().expect("written") == fb.as_ref().expect("written"),
+            "{what}: {name} differs"
+        );
+    }
+    assert_eq!(
+        report_parts(a).0,
+        report_parts(b).0,
+        "{what}: report differs"
+    );
+}
+
+#[test]
+fn rerun_from_every_stage_matches_a_fresh_build() {
+    let root = scratch("rerun");
+    let base = root.join("base");
+    let state = root.join("run.tsolid");
+    build_duck(
+        &base,
+        &["--save-state", state.to_str().expect("utf-8 path")],
+    );
+    assert!(state.exists());
+    let leftovers: Vec<_> = std::fs::read_dir(&root)
+        .expect("dir")
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().contains(".tmp"))
+        .collect();
+    assert!(leftovers.is_empty(), "temporary files left: {leftovers:?}");
+    let text = std::fs::read_to_string(base.join("report.json")).expect("report");
+    let report: serde_json::Value = serde_json::from_str(&text).expect("JSON");
+    let corners = report["mapping"]["corners"].to_string();
+    let sets: Vec<(&str, Option<String>)> = vec![
+        ("screen_mesh", Some("mesh.self_intersections=warn".into())),
+        ("select_corners", Some(format!("corners.corners={corners}"))),
+        (
+            "trace_cube_edges",
+            Some("curves.max_refinement_rounds=9".into()),
+        ),
+        ("partition_patches", None),
+        ("map_patches", None),
+        ("subdivide_octree", Some("refine.eps=0.01".into())),
+        ("project_boundary", None),
+        ("relocate_interior", None),
+        ("measure_error", None),
+    ];
+    assert_eq!(sets.len(), tsolid::StageId::ALL.len());
+    for (i, (stage, set)) in sets.iter().enumerate() {
+        let rerun = root.join(format!("rerun-{stage}"));
+        let mut cmd = tsolid();
+        cmd.args(["rerun", "--quiet", "--from", stage, "-o"])
+            .arg(&rerun)
+            .arg(&state);
+        let fresh = match set {
+            Some(set) => {
+                cmd.args(["--set", set]);
+                let fresh = root.join(format!("fresh-{stage}"));
+                build_duck(&fresh, &["--set", set]);
+                fresh
+            }
+            None => base.clone(),
+        };
+        let output = cmd.output().expect("binary runs");
+        assert!(
+            output.status.success(),
+            "{stage}: {}",
+            String::from_utf8_lossy(&output.stderr)
+        );
+        assert_same_files(&rerun, &fresh, &format!("rerun --from {stage}"));
+        let (_, runs) = report_parts(&rerun);
+        for (j, (name, n)) in runs.iter().enumerate() {
+            if j < i {
+                assert_eq!(*n, 0, "rerun --from {stage}: {name} ran");
+            } else if j == i {
+                assert_eq!(*n, 1, "rerun --from {stage}: {name} did not run");
+            }
+        }
+    }
+    // A re-run can save its own state, which loads again.
+    let next = root.join("next.tsolid");
+    let status = tsolid()
+        .args(["rerun", "--quiet", "--from", "measure_error", "-o"])
+        .arg(root.join("again"))
+        .arg(&state)
+        .arg("--save-state")
+        .arg(&next)
+        .status()
+        .expect("binary runs");
+    assert!(status.success());
+    assert!(std::fs::read(&next)
+        .expect("written")
+        .starts_with(b"TSOLIDST"));
+    let _ = std::fs::remove_dir_all(&root);
+}
+
+#[test]
+fn bad_state_files_exit_1_and_write_nothing() {
+    let root = scratch("badstate");
+    let state = root.join("run.tsolid");
+    build_duck(
+        &root.join("base"),
+        &["--save-state", state.to_str().expect("utf-8 path")],
+    );
+    let good = std::fs::read(&state).expect("state written");
+    let mut flipped = good.clone();
+    let mid = good.len() / 2;
+    flipped[mid] ^= 0x01;
+    let mut version = good.clone();
+    version[8] = 0x7f;
+    let cases: Vec<(&str, Vec<u8>, &str)> = vec![
+        ("truncated", good[..good.len() / 3].to_vec(), "truncated"),
+        ("flipped", flipped, "checksum"),
+        ("version", version, "version 127"),
+        (
+            "garbage",
+            b"hello world, not a state".to_vec(),
+            "not a tsolid state file",
+        ),
+    ];
+    for (name, bytes, message) in cases {
+        let path = root.join(format!("{name}.tsolid"));
+        std::fs::write(&path, bytes).expect("write");
+        let out = root.join(format!("out-{name}"));
+        let output = tsolid()
+            .args(["rerun", "--from", "subdivide_octree", "-o"])
+            .arg(&out)
+            .arg(&path)
+            .output()
+            .expect("binary runs");
+        assert_eq!(output.status.code(), Some(1), "{name}");
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert!(stderr.contains(message), "{name}: {stderr}");
+        assert!(!out.exists(), "{name}: outputs written");
+    }
+    let unknown = tsolid()
+        .args(["rerun", "--from", "smooth_everything"])
+        .arg(&state)
+        .output()
+        .expect("binary runs");
+    assert_eq!(unknown.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&unknown.stderr);
+    assert!(
+        stderr.contains("subdivide_octree") && stderr.contains("measure_error"),
+        "{stderr}"
+    );
+    let _ = std::fs::remove_dir_all(&root);
+}
