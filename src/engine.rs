@@ -159,7 +159,37 @@ impl Engine {
         Ok(())
     }
 
-    /// Lets an embedder change data; every stage that reads a bit of `writes` becomes stale.
+    /// Lets an embedder change data; every stage that reads a bit of `writes` becomes stale,
+    /// so the next [`Engine::run_stale`] re-runs exactly the stages that depend on the change
+    /// (and, through what they write, the stages after them). `writes` must name every bit
+    /// whose data `f` changes.
+    ///
+    /// Moving one T-mesh node re-runs only the stages that read `NODE_PHYS`:
+    ///
+    /// ```
+    /// # use tsolid::{Config, Data, Engine, StageId};
+    /// # use tsolid::components::{BoundaryFlags, PhysCoord};
+    /// # let mesh = tsolid::mesh::fixtures::icosphere(2);
+    /// let mut engine = Engine::new(mesh, Config::paper_defaults())?;
+    /// engine.run()?;
+    /// // Nudge the physical position of the first interior node.
+    /// engine.edit(Data::NODE_PHYS, |world, _resources| {
+    ///     let mut query = world.query::<(&mut PhysCoord, &BoundaryFlags)>();
+    ///     if let Some((p, _)) = query.iter().find(|(_, b)| b.is_empty()) {
+    ///         p.0.x += 1e-3;
+    ///     }
+    /// });
+    /// engine.run_stale()?;
+    /// let runs = |s: StageId| engine.profile().stats(s).runs;
+    /// // Upstream stages and the boundary projection (which does not read NODE_PHYS) kept
+    /// // their results; relocation and the error measurement ran again.
+    /// assert_eq!(runs(StageId::MapPatches), 1);
+    /// assert_eq!(runs(StageId::SubdivideOctree), 1);
+    /// assert_eq!(runs(StageId::ProjectBoundary), 1);
+    /// assert_eq!(runs(StageId::RelocateInterior), 2);
+    /// assert_eq!(runs(StageId::MeasureError), 2);
+    /// # Ok::<(), tsolid::Error>(())
+    /// ```
     pub fn edit<R>(&mut self, writes: Data, f: impl FnOnce(&mut World, &mut Resources) -> R) -> R {
         let out = f(&mut self.world, &mut self.res);
         self.revisions.mark_written(writes);
