@@ -95,7 +95,7 @@ impl Encoder {
 
 type Ok = Result<(), CodecError>;
 
-impl<'a> ser::Serializer for &'a mut Encoder {
+impl ser::Serializer for &mut Encoder {
     type Ok = ();
     type Error = CodecError;
     type SerializeSeq = Self;
