@@ -501,13 +501,13 @@ mod bars {
         fn start(&self, what: &'static str, len: u64) {
             if let Some(bar) = self.bar() {
                 if let Ok(style) = ProgressStyle::with_template(
-                    "{spinner} {prefix:<18} {msg} [{bar:30}] {pos}/{len} {elapsed}",
+                    "{spinner} {prefix} {msg} [{wide_bar}] {pos}/{len} {elapsed}",
                 ) {
                     bar.set_style(style.progress_chars("=> "));
                 }
-                bar.set_message(what);
-                bar.set_length(len);
                 bar.set_position(0);
+                bar.set_length(len);
+                bar.set_message(what);
             }
         }
 

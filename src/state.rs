@@ -649,6 +649,9 @@ impl Engine {
 mod tests {
     use super::*;
 
+    /// Types in `src/components/` that are not components (helpers, keys); empty today.
+    const NOT_COMPONENTS: &[&str] = &[];
+
     /// Every type defined in `src/components/` must be in the registry (or a world holding
     /// it could not be saved).
     #[test]
@@ -669,7 +672,9 @@ mod tests {
                         .take_while(|c| c.is_alphanumeric() || *c == '_')
                         .collect();
                     seen += 1;
-                    if !REGISTERED_COMPONENTS.contains(&name.as_str()) {
+                    let listed = REGISTERED_COMPONENTS.contains(&name.as_str())
+                        || NOT_COMPONENTS.contains(&name.as_str());
+                    if !listed {
                         missing.push(name);
                     }
                 }
