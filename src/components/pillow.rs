@@ -13,13 +13,13 @@ use crate::access::{Fingerprint, Fingerprinter};
 
 /// On a pillow copy node: the octree boundary node it copies. The copy lies on the input
 /// surface at the original's parametric point; the original moves inward.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct PillowCopy(pub Entity);
 
 /// A pillow hex: its 8 corner nodes in VTK order (bottom = the octree boundary face, its
 /// corners in the face's [`crate::math::cube::CubeFace::corners`] order seen from the
 /// element, top = their copies) and the boundary face entity it was built on.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct PillowHex {
     /// Corner nodes (VTK order).
     pub nodes: [Entity; 8],
@@ -31,19 +31,19 @@ pub struct PillowHex {
 /// the old nodes inside the 12 cube edges partial extraordinary, the 8 corner copies A'..H'
 /// boundary partial extraordinary; other nodes keep their octree kind (copies of T-junctions
 /// are T-junctions of the pillow layer).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct PillowedKind(pub NodeKind);
 
 /// Node position after pillowing (copies on the surface, old boundary nodes moved inward).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct PillowPos(pub DVec3);
 
 /// Node position after smoothing.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SmoothPos(pub DVec3);
 
 /// Node position after worst-Jacobian optimisation: the T-spline control point.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ControlPoint(pub DVec3);
 
 impl Fingerprint for PillowCopy {

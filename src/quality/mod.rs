@@ -97,7 +97,7 @@ impl HexMesh {
 }
 
 /// How a node may move in smoothing and optimisation.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum NodeMotion {
     /// Anywhere (interior node).
     Free,

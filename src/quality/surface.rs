@@ -17,7 +17,7 @@ use super::{NodeConstraint, NodeMotion};
 use crate::resources::CubeSurfaceMap;
 
 /// Parametric data of one node for [`SurfaceConstraint`].
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct NodeChart {
     /// How the node may move.
     pub motion: NodeMotion,

@@ -40,7 +40,7 @@ use crate::par;
 
 /// Hanging nodes of one element: the T-junction node at the midpoint of each of its 12 edges
 /// ([`EDGES`] order) and at the centre of each of its 6 faces ([`FACES`] order), if any.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct ElementHanging {
     /// Edge T-junctions, indexed like [`EDGES`].
     pub edges: [Option<u32>; 12],

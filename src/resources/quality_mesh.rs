@@ -3,7 +3,7 @@
 use std::sync::Arc;
 
 use hecs::Entity;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::access::{Fingerprint, Fingerprinter};
 use crate::quality::surface::NodeChart;
@@ -16,7 +16,7 @@ use crate::quality::{
 /// Node `i` is entity `nodes[i]`: first the octree nodes in `OctreeIndex::node_entities`
 /// order, then the copies in `copy_of` order. Element `e < first_pillow_hex` is octree leaf
 /// `e` (`OctreeIndex::leaves` order), the rest are the pillow hexes, one per boundary face.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct QualityMesh {
     /// Dense node index → entity.
     pub nodes: Vec<Entity>,
@@ -38,12 +38,14 @@ pub struct QualityMesh {
     pub c: f64,
     /// Pillowing statistics.
     pub summary: PillowSummary,
-    /// Virtual hexes, node adjacency and colouring (derived from `hexes` and `hanging`).
+    /// Virtual hexes, node adjacency and colouring (derived from `hexes` and `hanging`; not
+    /// stored in state files, rebuilt by [`QualityMesh::rebuild_topology`] on load).
+    #[serde(skip)]
     pub topology: Arc<QualityTopology>,
 }
 
 /// Pillowing statistics (report section `quality.pillow`).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PillowSummary {
     /// Nodes of the pillowed T-mesh (octree nodes + copies).
     pub nodes: usize,
@@ -71,7 +73,7 @@ pub struct PillowSummary {
 
 /// The quality results (report section `quality`), written by `optimize_quality`
 /// ([`crate::Data::CONTROL_POINTS`]).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct QualityStats {
     /// Pillowing.
     pub pillow: PillowSummary,
@@ -79,6 +81,18 @@ pub struct QualityStats {
     pub smooth: SmoothReport,
     /// Optimisation (its `after` is the paper's Table 1 "T-mesh Jacobian").
     pub optimize: OptimizeReport,
+}
+
+impl QualityMesh {
+    /// Rebuilds the derived [`QualityMesh::topology`] from `hexes` and `hanging`.
+    pub fn rebuild_topology(&mut self) -> Result<(), crate::quality::QualityError> {
+        self.topology = Arc::new(QualityTopology::build(
+            self.nodes.len(),
+            &self.hexes,
+            &self.hanging,
+        )?);
+        Ok(())
+    }
 }
 
 impl QualityStats {
