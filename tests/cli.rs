@@ -299,3 +299,19 @@ fn bad_state_files_exit_1_and_write_nothing() {
     );
     let _ = std::fs::remove_dir_all(&root);
 }
+
+#[test]
+fn output_files_are_identical_for_one_two_and_four_threads() {
+    let root = scratch("threads");
+    let run = |threads: &str| {
+        let out = root.join(format!("t{threads}"));
+        build_duck(&out, &["--threads", threads]);
+        out
+    };
+    let one = run("1");
+    for threads in ["2", "4"] {
+        let other = run(threads);
+        assert_same_files(&one, &other, &format!("{threads} threads vs 1"));
+    }
+    let _ = std::fs::remove_dir_all(&root);
+}
