@@ -45,6 +45,7 @@ pub mod profile;
 pub mod report;
 pub mod resources;
 pub mod stage;
+pub mod tspline;
 
 /// The pipeline stages, one file each (pulled in from the top-level `systems/` folder, the way
 /// rapier includes its pipeline modules).
