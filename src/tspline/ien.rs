@@ -10,11 +10,40 @@ use super::nodes::{Node, NodeTable};
 use super::placement::{Placement, PlacedElement};
 use super::xform::{knots_from_intervals, Xform};
 
-/// Dilation factor of the geometric stop: an element image is explored while its L∞ distance
-/// to the target element is below `STOP_FACTOR · max(extent(image), extent(target))`. Supports
-/// reach at most two knot intervals (each at most twice the incident element size in a 2:1
-/// octree) from their node, so 4 is a safe bound; the brute-force tests confirm it.
-pub const STOP_FACTOR: i64 = 4;
+/// Geometric stop of the IEN search: an element image is expanded (its face neighbours
+/// queued) only if one of its corner nodes, seen through that image, is active on the target
+/// element, or its L∞ distance to the target is below its reach (the largest support
+/// half-width of its corner nodes, [`element_reach`]), or it is within `STOP_HOPS` face hops
+/// of the target. Unlike a fixed ring count this follows supports of any size (theory §2.6:
+/// the 2-ring misses nodes in 2:1 meshes); the brute-force tests confirm completeness.
+pub const STOP_HOPS: u32 = 1;
+
+/// Largest support half-width (two knot intervals, units) of the corner nodes of each
+/// element, as seen from that element.
+pub(crate) fn element_reach(
+    corners: &[[(u32, Xform); 8]],
+    nodes: &[Node],
+    intervals: &[KnotIntervals],
+    irregular: &IntMap<(u32, u32), KnotIntervals>,
+) -> Vec<i64> {
+    crate::par::map_range(corners.len(), |g| {
+        corners[g]
+            .iter()
+            .map(|&(node, _)| {
+                let iv = if nodes[node as usize].kind.is_irregular() {
+                    irregular[&(node, g as u32)]
+                } else {
+                    intervals[node as usize]
+                };
+                iv.iter()
+                    .map(|r| (r[0] + r[1]).max(r[2] + r[3]))
+                    .max()
+                    .unwrap_or(0)
+            })
+            .max()
+            .unwrap_or(0)
+    })
+}
 
 /// Two elements sharing a face piece of positive area.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -121,6 +150,8 @@ pub(crate) struct IenCtx<'a> {
     pub intervals: &'a [KnotIntervals],
     /// EN / PEN intervals per (node, corner element), in that element's frame.
     pub irregular: &'a IntMap<(u32, u32), KnotIntervals>,
+    /// Reach per element ([`element_reach`]).
+    pub reach: &'a [i64],
 }
 
 fn dist_inf(lo: [i64; 3], hi: [i64; 3], e: &PlacedElement) -> i64 {
@@ -137,101 +168,128 @@ type PathKey = (bool, i64, u32, u32);
 #[derive(Clone, Copy)]
 struct Candidate {
     key: PathKey,
-    via: u32,
-    via_xf: Xform,
+    knots: [[i64; 5]; 3],
 }
 
 fn is_active(knots: &[[i64; 5]; 3], e: &PlacedElement) -> bool {
     (0..3).all(|k| knots[k][0] < e.hi[k] && e.lo[k] < knots[k][4])
 }
 
-/// IEN of element `target`, sorted by node id, and the holonomy flags found on the way.
-pub(crate) fn element_ien(target: usize, ctx: &IenCtx<'_>) -> (Vec<IenEntry>, Vec<HolonomyFlag>) {
-    let e = &ctx.elements[target];
-    let ext_e = e.max_extent();
-    let mut heap: BinaryHeap<Reverse<(i64, u32, u32, Xform)>> = BinaryHeap::new();
-    let mut seen: IntSet<(u32, Xform)> = IntSet::default();
-    let mut cands: IntMap<(u32, Xform), Candidate> = IntMap::default();
-    heap.push(Reverse((0, 0, target as u32, Xform::IDENTITY)));
-    seen.insert((target as u32, Xform::IDENTITY));
-    while let Some(Reverse((d, hops, g, xf))) = heap.pop() {
-        let ge = &ctx.elements[g as usize];
-        for &(node, node_to_g) in &ctx.nodes.corners[g as usize] {
-            let node_xf = xf.compose(&node_to_g);
-            let key: PathKey = (ge.chart != e.chart, d, hops, g);
-            let c = cands.entry((node, node_xf)).or_insert(Candidate {
-                key,
-                via: g,
-                via_xf: xf,
-            });
-            if key < c.key {
-                *c = Candidate {
-                    key,
-                    via: g,
-                    via_xf: xf,
-                };
-            }
-        }
-        for nb in &ctx.adjacency[g as usize] {
-            let xf2 = xf.compose(&nb.xf);
-            if seen.contains(&(nb.elem, xf2)) {
-                continue;
-            }
-            let f = &ctx.elements[nb.elem as usize];
-            let (lo, hi) = xf2.apply_box(f.lo, f.hi);
-            let d2 = dist_inf(lo, hi, e);
-            if d2 < STOP_FACTOR * f.max_extent().max(ext_e) {
-                seen.insert((nb.elem, xf2));
-                heap.push(Reverse((d2, hops + 1, nb.elem, xf2)));
+/// Small per-search table of the distinct frame maps met (a handful per element).
+#[derive(Default)]
+struct XformTable(Vec<Xform>);
+
+impl XformTable {
+    fn id(&mut self, xf: Xform) -> u64 {
+        match self.0.iter().position(|x| *x == xf) {
+            Some(i) => i as u64,
+            None => {
+                self.0.push(xf);
+                (self.0.len() - 1) as u64
             }
         }
     }
-    // Per node: every distinct map with its best path, active ones only.
-    let mut per_node: Vec<(u32, Xform, Candidate)> =
-        cands.into_iter().map(|((n, x), c)| (n, x, c)).collect();
-    per_node.sort_unstable_by_key(|&(n, x, c)| (n, c.key, x));
-    let mut ien = Vec::new();
-    let mut flags = Vec::new();
-    let mut i = 0;
-    while i < per_node.len() {
-        let node = per_node[i].0;
-        let mut kept: Option<IenEntry> = None;
-        while i < per_node.len() && per_node[i].0 == node {
-            let (_, node_xf, c) = per_node[i];
-            i += 1;
-            let knots = function_knots(node, node_xf, &c, ctx);
+}
+
+/// IEN of element `target`, sorted by node id, and the holonomy flags found on the way.
+pub(crate) fn element_ien(target: usize, ctx: &IenCtx<'_>) -> (Vec<IenEntry>, Vec<HolonomyFlag>) {
+    let e = &ctx.elements[target];
+    let mut xforms = XformTable::default();
+    let key_of = |elem: u32, xid: u64| (u64::from(elem) << 16) | xid;
+    let mut heap: BinaryHeap<Reverse<(i64, u32, u32, u64)>> = BinaryHeap::new();
+    let mut seen: IntSet<u64> = IntSet::default();
+    let mut cands: IntMap<u64, Candidate> = IntMap::default();
+    let id0 = xforms.id(Xform::IDENTITY);
+    heap.push(Reverse((0, 0, target as u32, id0)));
+    seen.insert(key_of(target as u32, id0));
+    while let Some(Reverse((d, hops, g, xid))) = heap.pop() {
+        let xf = xforms.0[xid as usize];
+        let ge = &ctx.elements[g as usize];
+        let key: PathKey = (ge.chart != e.chart, d, hops, g);
+        let mut any_active = false;
+        for &(node, node_to_g) in &ctx.nodes.corners[g as usize] {
+            let node_xf = xf.compose(&node_to_g);
+            let knots = function_knots(node, node_xf, g, &xf, ctx);
             if !is_active(&knots, e) {
                 continue;
             }
-            match &kept {
-                None => {
-                    kept = Some(IenEntry {
-                        node,
-                        knots,
-                        xform: node_xf,
-                    })
-                }
-                Some(k) => flags.push(HolonomyFlag {
-                    element: target as u32,
-                    node,
-                    xforms: [k.xform, node_xf],
-                }),
+            any_active = true;
+            let nid = if node_to_g.is_identity() {
+                xid
+            } else {
+                xforms.id(node_xf)
+            };
+            let c = cands
+                .entry(key_of(node, nid))
+                .or_insert(Candidate { key, knots });
+            if key < c.key {
+                *c = Candidate { key, knots };
             }
         }
-        ien.extend(kept);
+        if !any_active && hops >= STOP_HOPS && d >= ctx.reach[g as usize] {
+            continue;
+        }
+        for nb in &ctx.adjacency[g as usize] {
+            let (xf2, xid2) = if nb.xf.is_identity() {
+                (xf, xid)
+            } else {
+                let x = xf.compose(&nb.xf);
+                (x, xforms.id(x))
+            };
+            let k2 = key_of(nb.elem, xid2);
+            if seen.insert(k2) {
+                let f = &ctx.elements[nb.elem as usize];
+                let (lo, hi) = xf2.apply_box(f.lo, f.hi);
+                heap.push(Reverse((dist_inf(lo, hi, e), hops + 1, nb.elem, xid2)));
+            }
+        }
+    }
+    // Per node: every distinct active map with its best path; keep the image of the node
+    // nearest to the element, then the best path, then the map itself; flag the others.
+    let mut per_node: Vec<(u32, i64, PathKey, Xform, [[i64; 5]; 3])> = cands
+        .into_iter()
+        .map(|(k, c)| {
+            let n = (k >> 16) as u32;
+            let x = xforms.0[(k & 0xffff) as usize];
+            let t = x.apply(ctx.nodes.nodes[n as usize].position);
+            (n, dist_inf(t, t, e), c.key, x, c.knots)
+        })
+        .collect();
+    per_node.sort_unstable_by_key(|&(n, dn, key, x, _)| (n, dn, key, x));
+    let mut ien: Vec<IenEntry> = Vec::new();
+    let mut flags = Vec::new();
+    for (node, _, _, node_xf, knots) in per_node {
+        match ien.last() {
+            Some(k) if k.node == node => flags.push(HolonomyFlag {
+                element: target as u32,
+                node,
+                xforms: [k.xform, node_xf],
+            }),
+            _ => ien.push(IenEntry {
+                node,
+                knots,
+                xform: node_xf,
+            }),
+        }
     }
     (ien, flags)
 }
 
-fn function_knots(node: u32, node_xf: Xform, c: &Candidate, ctx: &IenCtx<'_>) -> [[i64; 5]; 3] {
+fn function_knots(
+    node: u32,
+    node_xf: Xform,
+    via: u32,
+    via_xf: &Xform,
+    ctx: &IenCtx<'_>,
+) -> [[i64; 5]; 3] {
     let nd: &Node = &ctx.nodes.nodes[node as usize];
     let t = node_xf.apply(nd.position);
     let iv = if nd.kind.is_irregular() {
         let own = ctx
             .irregular
-            .get(&(node, c.via))
+            .get(&(node, via))
             .expect("invariant: EN/PEN intervals exist for every corner element");
-        c.via_xf.map_intervals(*own)
+        via_xf.map_intervals(*own)
     } else {
         node_xf.map_intervals(ctx.intervals[node as usize])
     };

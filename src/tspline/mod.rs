@@ -37,7 +37,7 @@ pub use conflicts::{
     cube_edge_distance, find_face_conflicts, ConflictKind, FaceConflict, FunctionConflict,
 };
 pub use error::TSplineError;
-pub use ien::{HolonomyFlag, IenEntry, InteriorFace, STOP_FACTOR};
+pub use ien::{HolonomyFlag, IenEntry, InteriorFace, STOP_HOPS};
 pub use knots::KnotIntervals;
 pub use nodes::{Node, NodeKind};
 pub use placement::{crease_xform, Chart, PlacedElement, Placement, MAX_LMAX};
@@ -181,7 +181,9 @@ impl TSplineTopology {
             }
         });
         let adjacency = ien::build_adjacency(placement, &views);
+        let reach = ien::element_reach(&table.corners, &table.nodes, &intervals, &irregular);
         let ctx = ien::IenCtx {
+            reach: &reach,
             elements: els,
             adjacency: &adjacency,
             nodes: &table,

@@ -1,0 +1,95 @@
+//! Knot inference + IEN + Bézier cells on an adaptive pillowed octree (sphere-refined,
+//! strongly balanced), about 6k elements.
+
+use std::collections::BTreeSet;
+
+use tsolid::tspline::{Placement, TSplineTopology};
+
+type Leaf = (u32, [u32; 3]);
+
+fn children((l, i): Leaf) -> impl Iterator<Item = Leaf> {
+    (0..8u32).map(move |c| {
+        (
+            l + 1,
+            [
+                2 * i[0] + (c & 1),
+                2 * i[1] + ((c >> 1) & 1),
+                2 * i[2] + ((c >> 2) & 1),
+            ],
+        )
+    })
+}
+
+/// Refines every leaf crossed by the sphere |x − ½| = r (unit cube) down to `lmax`, then
+/// enforces the strong 2:1 balance.
+fn sphere_octree(lmax: u32, r: f64) -> Vec<Leaf> {
+    let mut set: BTreeSet<Leaf> = [(0, [0, 0, 0])].into_iter().collect();
+    loop {
+        let split: Vec<Leaf> = set
+            .iter()
+            .copied()
+            .filter(|&(l, i)| {
+                let s = 1.0 / f64::from(1u32 << l);
+                let lo = i.map(|v| f64::from(v) * s - 0.5);
+                let near = (0..3)
+                    .map(|k| (lo[k].max(-lo[k] - s).max(0.0)).powi(2))
+                    .sum::<f64>()
+                    .sqrt();
+                let far = (0..3)
+                    .map(|k| lo[k].abs().max((lo[k] + s).abs()).powi(2))
+                    .sum::<f64>()
+                    .sqrt();
+                l < lmax && near <= r && r <= far
+            })
+            .collect();
+        if split.is_empty() {
+            break;
+        }
+        for l in split {
+            set.remove(&l);
+            set.extend(children(l));
+        }
+    }
+    loop {
+        let mut to_split = BTreeSet::new();
+        for &(l, i) in &set {
+            let m = 1i64 << l;
+            for off in 0..27 {
+                let d = [off % 3 - 1, (off / 3) % 3 - 1, off / 9 - 1];
+                let q: [i64; 3] = std::array::from_fn(|k| i64::from(i[k]) + d[k]);
+                if q.iter().any(|&v| v < 0 || v >= m) {
+                    continue;
+                }
+                for lv in (0..l).rev() {
+                    let key = (lv, q.map(|v| (v >> (l - lv)) as u32));
+                    if set.contains(&key) {
+                        if lv + 1 < l {
+                            to_split.insert(key);
+                        }
+                        break;
+                    }
+                }
+            }
+        }
+        if to_split.is_empty() {
+            break;
+        }
+        for l in to_split {
+            set.remove(&l);
+            set.extend(children(l));
+        }
+    }
+    set.into_iter().collect()
+}
+
+fn main() {
+    divan::main();
+}
+
+#[divan::bench(sample_count = 5, sample_size = 1)]
+fn build_topology(bencher: divan::Bencher) {
+    let leaves = sphere_octree(5, 0.3);
+    let placement = Placement::from_octree_leaves(5, &leaves, 1).expect("valid octree");
+    eprintln!("elements: {}", placement.elements().len());
+    bencher.bench(|| TSplineTopology::build(divan::black_box(&placement)).expect("build"));
+}
