@@ -13,6 +13,15 @@ pub struct Config {
     /// Input screening (`screen_mesh`).
     #[serde(default = "MeshConfig::paper_defaults")]
     pub mesh: MeshConfig,
+    /// Corner selection (`select_corners`).
+    #[serde(default = "CornersConfig::paper_defaults")]
+    pub corners: CornersConfig,
+    /// Curve tracing (`trace_cube_edges`).
+    #[serde(default = "CurvesConfig::paper_defaults")]
+    pub curves: CurvesConfig,
+    /// Adaptive octree (`subdivide_octree` … `measure_error`).
+    #[serde(default = "RefineConfig::paper_defaults")]
+    pub refine: RefineConfig,
 }
 
 impl Config {
@@ -20,12 +29,18 @@ impl Config {
     pub fn paper_defaults() -> Self {
         Config {
             mesh: MeshConfig::paper_defaults(),
+            corners: CornersConfig::paper_defaults(),
+            curves: CurvesConfig::paper_defaults(),
+            refine: RefineConfig::paper_defaults(),
         }
     }
 
     /// Checks every parameter; the error names the first offending one.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        self.mesh.validate()
+        self.mesh.validate()?;
+        self.corners.validate()?;
+        self.curves.validate()?;
+        self.refine.validate()
     }
 
     /// Sets `section.key` to `value` (parsed as JSON, or taken as a string when it does not
@@ -82,6 +97,137 @@ impl MeshConfig {
 
     fn validate(&self) -> Result<(), ConfigError> {
         Ok(())
+    }
+}
+
+/// Section `corners`: the cube-corner vertices (`select_corners`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CornersConfig {
+    /// Input-vertex indices of C0..C7 (`math::cube::CORNERS` order, the CLI's
+    /// `--corners i0,..,i7`); default `None`: automatic selection (see `mapping::corners`).
+    /// Range is checked against the mesh when the stage runs.
+    pub corners: Option<[u32; 8]>,
+}
+
+impl CornersConfig {
+    /// Defaults (see the field docs).
+    pub fn paper_defaults() -> Self {
+        CornersConfig { corners: None }
+    }
+
+    fn validate(&self) -> Result<(), ConfigError> {
+        if let Some(c) = self.corners {
+            for j in 0..8 {
+                for i in 0..j {
+                    if c[i] == c[j] {
+                        return Err(ConfigError::BadCorners {
+                            reason: format!("vertex {} is given to both C{i} and C{j}", c[i]),
+                        });
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Section `curves`: tracing the 12 cube-edge curves (`trace_cube_edges`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CurvesConfig {
+    /// Rounds of local refinement (midpoint splits of the edges touching traced curves) before
+    /// giving up on a blocked curve. Default 8: each round at least halves the spacing next to
+    /// the curves; no test mesh needs more than 2.
+    pub max_refinement_rounds: u32,
+}
+
+impl CurvesConfig {
+    /// Defaults (see the field docs).
+    pub fn paper_defaults() -> Self {
+        CurvesConfig {
+            max_refinement_rounds: 8,
+        }
+    }
+
+    fn validate(&self) -> Result<(), ConfigError> {
+        check_range(
+            "curves.max_refinement_rounds",
+            f64::from(self.max_refinement_rounds),
+            0.0,
+            32.0,
+            "an integer in [0, 32]",
+        )
+    }
+}
+
+/// Section `refine`: the adaptive strongly balanced octree of §3.2.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RefineConfig {
+    /// ε of §3.2, relative to the bounding-box diagonal: a boundary element is split while
+    /// the two-sided distance between one of its boundary faces and the surface exceeds
+    /// ε · diagonal (`--eps`). Default 5e-3; the paper does not state its ε. Calibration on
+    /// the five paper-sized models (`cargo test --release --test octree real_meshes`): octree
+    /// nodes before pillowing duck_319 4,204, fish_2674 7,711, egea_4500 3,835, bunny_4833
+    /// 7,704, cow_3661 5,696 — with the pillow layer's boundary copies this is the range of
+    /// the paper's Table 1 (4,794–16,568 T-mesh nodes). 2.5e-3 roughly doubles the counts.
+    pub eps: f64,
+    /// Level of the uniform octree refinement starts from. Default 0: the paper starts from
+    /// the unit cube.
+    pub min_level: u8,
+    /// No element is split beyond this level (`--max-level`, paper: "a multi-resolution
+    /// solid T-spline by choosing different octree levels"); faces still above ε at the cap
+    /// are reported as a diagnostic (`refine_level_cap`). Default 20, the most the integer
+    /// coordinates hold: the cap is a memory guard, `max_elements` the real budget. Only
+    /// meshes whose harmonic map compresses a region far below ε (the thin `sword` blade:
+    /// patch-area ratio down to 1e-15) reach it.
+    pub max_level: u8,
+    /// Refinement stops with an error instead of producing more elements. Default 10⁶
+    /// (≈ 1 GB of T-mesh entities).
+    pub max_elements: u64,
+}
+
+impl RefineConfig {
+    /// Defaults (see the field docs).
+    pub fn paper_defaults() -> Self {
+        RefineConfig {
+            eps: 5e-3,
+            min_level: 0,
+            max_level: 20,
+            max_elements: 1_000_000,
+        }
+    }
+
+    fn validate(&self) -> Result<(), ConfigError> {
+        check_range(
+            "refine.eps",
+            self.eps,
+            1e-9,
+            1.0,
+            "0 < eps ≤ 1 (relative to the bbox diagonal)",
+        )?;
+        check_range(
+            "refine.max_level",
+            f64::from(self.max_level),
+            0.0,
+            f64::from(crate::components::MAX_LEVEL),
+            "max_level ≤ 20",
+        )?;
+        check_range(
+            "refine.min_level",
+            f64::from(self.min_level),
+            0.0,
+            f64::from(self.max_level),
+            "min_level ≤ max_level",
+        )?;
+        check_range(
+            "refine.max_elements",
+            self.max_elements as f64,
+            8f64.powi(i32::from(self.min_level)),
+            f64::MAX,
+            "max_elements ≥ 8^min_level (the uniform start)",
+        )
     }
 }
 
@@ -144,6 +290,34 @@ pub fn check_range(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn refine_rejects_bad_values() {
+        let bad = |f: fn(&mut RefineConfig)| {
+            let mut config = Config::paper_defaults();
+            f(&mut config.refine);
+            match config.validate() {
+                Err(ConfigError::OutOfRange { parameter, .. }) => parameter,
+                other => panic!("expected OutOfRange, got {other:?}"),
+            }
+        };
+        assert_eq!(bad(|r| r.eps = 0.0), "refine.eps");
+        assert_eq!(bad(|r| r.eps = -1e-3), "refine.eps");
+        assert_eq!(bad(|r| r.eps = f64::NAN), "refine.eps");
+        assert_eq!(bad(|r| r.max_level = 21), "refine.max_level");
+        assert_eq!(bad(|r| r.min_level = 21), "refine.min_level");
+        assert_eq!(
+            bad(|r| {
+                r.min_level = 3;
+                r.max_elements = 511;
+            }),
+            "refine.max_elements"
+        );
+        assert!(Config::paper_defaults().validate().is_ok());
+        let mut config = Config::paper_defaults();
+        config.set("refine.max_level", "5").unwrap();
+        assert_eq!(config.refine.max_level, 5);
+    }
 
     #[test]
     fn set_changes_one_key_and_rejects_unknown_ones() {

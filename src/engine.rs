@@ -18,7 +18,7 @@ use crate::systems;
 ///
 /// ```
 /// # use tsolid::{Config, Engine, InputMesh, StageId};
-/// # let mesh = tsolid::mesh::fixtures::octahedron();
+/// # let mesh = tsolid::mesh::fixtures::icosphere(2);
 /// let mut engine = Engine::new(mesh, Config::paper_defaults())?;
 /// engine.run()?;
 /// // Nothing changed: a stale run does nothing.
@@ -77,6 +77,31 @@ impl Engine {
             }
         }
         Ok(())
+    }
+
+    /// Runs `from` (stale or not), then every stale stage after it up to and including `to`.
+    /// Stages before `from` are left alone even when stale: their data comes from an earlier
+    /// run, a state file, or an embedder's [`Engine::edit`] (e.g. an analytic surface map
+    /// written into `Data::SURFACE_MAP` in place of the §3.1 mapping).
+    pub fn run_span(&mut self, from: StageId, to: StageId) -> Result<(), Error> {
+        for desc in systems::STAGES {
+            if desc.id < from {
+                continue;
+            }
+            if desc.id == from || self.is_stale(desc.id) {
+                self.execute(desc)?;
+            }
+            if desc.id == to {
+                break;
+            }
+        }
+        Ok(())
+    }
+
+    /// [`Engine::run_span`] from `from` to the last stage.
+    pub fn run_from(&mut self, from: StageId) -> Result<(), Error> {
+        let last = StageId::ALL[StageId::ALL.len() - 1];
+        self.run_span(from, last)
     }
 
     /// Runs exactly `stage` once, whether stale or not; fails with [`Error::NotComputed`] when
@@ -169,9 +194,14 @@ impl Engine {
             res: &mut self.res,
             config: &self.config,
         };
+        let body = |ctx: &mut Ctx<'_>| {
+            #[cfg(feature = "trace")]
+            let _span = tracing::info_span!("stage", name = desc.id.name()).entered();
+            ((desc.run)(ctx), crate::par::current_threads())
+        };
         let (result, threads) = match &self.pool {
-            Some(pool) => pool.install(|| ((desc.run)(&mut ctx), crate::par::current_threads())),
-            None => ((desc.run)(&mut ctx), crate::par::current_threads()),
+            Some(pool) => pool.install(|| body(&mut ctx)),
+            None => body(&mut ctx),
         };
         let wall = start.elapsed();
         let report = result.map_err(|source| Error::Stage {
