@@ -93,3 +93,31 @@ fn build_topology(bencher: divan::Bencher) {
     eprintln!("elements: {}", placement.elements().len());
     bencher.bench(|| TSplineTopology::build(divan::black_box(&placement)).expect("build"));
 }
+
+#[divan::bench(sample_count = 3, sample_size = 1)]
+fn extract_bezier(bencher: divan::Bencher) {
+    let leaves = sphere_octree(5, 0.3);
+    let placement = Placement::from_octree_leaves(5, &leaves, 1).expect("valid octree");
+    let topo = TSplineTopology::build(&placement).expect("build");
+    let n = placement.side() as f64;
+    let control: Vec<glam::DVec3> = topo
+        .nodes
+        .iter()
+        .map(|nd| glam::DVec3::from_array(nd.position.map(|v| v as f64 / n)))
+        .collect();
+    let weights = vec![1.0; topo.nodes.len()];
+    let ext = tsolid::tspline::extract(&topo, &control, &weights).expect("extract");
+    eprintln!(
+        "T-mesh elements: {}, {:?}",
+        placement.elements().len(),
+        ext.stats
+    );
+    bencher.bench(|| {
+        tsolid::tspline::extract(
+            divan::black_box(&topo),
+            divan::black_box(&control),
+            divan::black_box(&weights),
+        )
+        .expect("extract")
+    });
+}

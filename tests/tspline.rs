@@ -122,7 +122,8 @@ fn balanced_random(lmax: u32, seed: u64, n_splits: usize) -> Vec<Leaf> {
 }
 
 fn build(lmax: u32, leaves: &[Leaf], c: i64) -> TSplineTopology {
-    let placement = Placement::from_octree_leaves(lmax, leaves, c).unwrap_or_else(|e| panic!("{e}"));
+    let placement =
+        Placement::from_octree_leaves(lmax, leaves, c).unwrap_or_else(|e| panic!("{e}"));
     TSplineTopology::build(&placement).unwrap_or_else(|e| panic!("{e}"))
 }
 
@@ -143,13 +144,8 @@ fn element_id(t: &TSplineTopology, chart: Chart, lo: [i64; 3], hi: [i64; 3]) -> 
 
 /// Cubic B-spline on 5 knots by Cox–de Boor (right-continuous spans, 0/0 := 0).
 fn bspline(t: [f64; 5], x: f64) -> f64 {
-    let mut n: [f64; 4] = std::array::from_fn(|i| {
-        if t[i] <= x && x < t[i + 1] {
-            1.0
-        } else {
-            0.0
-        }
-    });
+    let mut n: [f64; 4] =
+        std::array::from_fn(|i| if t[i] <= x && x < t[i + 1] { 1.0 } else { 0.0 });
     for p in 1..=3 {
         for i in 0..(4 - p) {
             let a = if t[i + p] > t[i] {
@@ -391,7 +387,9 @@ fn uniform_grid_is_the_tensor_product_b_spline_away_from_cube_edges() {
     global.push(n + c);
     let window = |x: i64| -> [i64; 5] {
         let i = global.iter().position(|&g| g == x).expect("grid value") as i64;
-        std::array::from_fn(|j| global[(i + j as i64 - 2).clamp(0, global.len() as i64 - 1) as usize])
+        std::array::from_fn(|j| {
+            global[(i + j as i64 - 2).clamp(0, global.len() as i64 - 1) as usize]
+        })
     };
     let mut checked = 0;
     for (e, ien) in t.placement.elements().iter().zip(&t.ien) {
@@ -440,6 +438,29 @@ fn ien_contains_the_node_the_two_ring_misses() {
     check_bezier(&t);
 }
 
+/// Largest support width (any axis, units) of the functions in conflict on a face, over both
+/// sides: a function can only disagree across a face if its support reaches from the face to
+/// an extraordinary feature (it wraps around an extraordinary edge or a corner column).
+fn conflict_reach(t: &TSplineTopology, c: &tsolid::tspline::FaceConflict) -> i64 {
+    c.functions
+        .iter()
+        .flat_map(|f| {
+            c.face.elements.iter().flat_map(move |&e| {
+                t.ien[e as usize]
+                    .iter()
+                    .filter(move |a| a.node == f.node)
+                    .map(|a| {
+                        (0..3)
+                            .map(|k| a.knots[k][4] - a.knots[k][0])
+                            .max()
+                            .unwrap_or(0)
+                    })
+            })
+        })
+        .max()
+        .unwrap_or(0)
+}
+
 #[test]
 fn conflicts_stay_near_the_irregular_features() {
     for (name, lmax, leaves) in [
@@ -451,17 +472,10 @@ fn conflicts_stay_near_the_irregular_features() {
         let s = t.summary();
         eprintln!("{name}: {s:?}");
         for c in &t.conflicts {
-            let els = t.placement.elements();
-            let h = c
-                .face
-                .elements
-                .iter()
-                .map(|&e| els[e as usize].max_extent())
-                .max()
-                .unwrap_or(0);
+            let reach = conflict_reach(&t, c);
             assert!(
-                c.feature_distance <= 3 * h,
-                "{name}: conflict at distance {} (h = {h}): {c:?}",
+                c.feature_distance <= reach,
+                "{name}: conflict at distance {} (support width {reach}): {c:?}",
                 c.feature_distance
             );
         }
@@ -478,7 +492,10 @@ fn adaptive_examples_keep_the_invariants() {
         check_ien_complete(&t);
         check_bezier(&t);
         let (defect, sampled) = partition_defect(&t, 6, seed);
-        eprintln!("seed {seed}: {:?} pu defect {defect:e} over {sampled}", t.summary());
+        eprintln!(
+            "seed {seed}: {:?} pu defect {defect:e} over {sampled}",
+            t.summary()
+        );
     }
 }
 
@@ -534,9 +551,496 @@ proptest! {
         check_ien_complete(&t);
         check_bezier(&t);
         for c in &t.conflicts {
-            let h = c.face.elements.iter().map(|&e| t.placement.elements()[e as usize].max_extent()).max().unwrap_or(0);
-            prop_assert!(c.feature_distance <= 3 * h);
+            prop_assert!(c.feature_distance <= conflict_reach(&t, c));
         }
     }
 }
 
+// ---------------------------------------------------------------------------------------------
+// Extraction (Step A), reconciliation (Step C) and the extracted rational T-spline.
+
+use glam::DVec3;
+use tsolid::bezier::jacobian::{certify, gauss_scaled_jacobians};
+use tsolid::bezier::CertificateClass;
+use tsolid::tspline::{
+    apply_xform, bezier_faces, extract, node_sources, polynomial_jet, Extraction, NodeSource,
+};
+
+fn leaf_children((l, i): Leaf) -> impl Iterator<Item = Leaf> {
+    (0..8u32).map(move |c| {
+        (
+            l + 1,
+            [
+                2 * i[0] + (c & 1),
+                2 * i[1] + ((c >> 1) & 1),
+                2 * i[2] + ((c >> 2) & 1),
+            ],
+        )
+    })
+}
+
+/// Refines from the uniform level-`base` octree every leaf whose closed unit-cube box meets `target`
+/// (lo, hi in [0,1]) down to `lmax`, then enforces the strong 2:1 balance.
+fn toward(base: u32, lmax: u32, target: impl Fn([f64; 3], [f64; 3]) -> bool) -> Vec<Leaf> {
+    let mut set: BTreeSet<Leaf> = uniform(base).into_iter().collect();
+    loop {
+        let split: Vec<Leaf> = set
+            .iter()
+            .copied()
+            .filter(|&(l, i)| {
+                let s = 1.0 / f64::from(1u32 << l);
+                l < lmax && target(i.map(|v| f64::from(v) * s), i.map(|v| f64::from(v + 1) * s))
+            })
+            .collect();
+        if split.is_empty() {
+            break;
+        }
+        for l in split {
+            set.remove(&l);
+            set.extend(leaf_children(l));
+        }
+    }
+    loop {
+        let mut to_split = BTreeSet::new();
+        for &(l, i) in &set {
+            let m = 1i64 << l;
+            for off in 0..27 {
+                let d = [off % 3 - 1, (off / 3) % 3 - 1, off / 9 - 1];
+                let q: [i64; 3] = std::array::from_fn(|k| i64::from(i[k]) + d[k]);
+                if q.iter().any(|&v| v < 0 || v >= m) {
+                    continue;
+                }
+                for lv in (0..l).rev() {
+                    let key = (lv, q.map(|v| (v >> (l - lv)) as u32));
+                    if set.contains(&key) {
+                        if lv + 1 < l {
+                            to_split.insert(key);
+                        }
+                        break;
+                    }
+                }
+            }
+        }
+        if to_split.is_empty() {
+            break;
+        }
+        for l in to_split {
+            set.remove(&l);
+            set.extend(leaf_children(l));
+        }
+    }
+    set.into_iter().collect()
+}
+
+/// The test meshes of the extraction (built once per test binary): uniform n = 4, 8 and
+/// adaptive ones refined from n = 8 toward a corner and a face, and from n = 4 toward an edge.
+fn extraction_meshes() -> &'static [(&'static str, TSplineTopology)] {
+    static MESHES: std::sync::OnceLock<Vec<(&'static str, TSplineTopology)>> =
+        std::sync::OnceLock::new();
+    MESHES.get_or_init(|| {
+        vec![
+            ("uniform n=4", build(2, &uniform(2), 1)),
+            ("uniform n=8", build(3, &uniform(3), 1)),
+            (
+                "corner",
+                build(4, &toward(3, 4, |lo, _| lo.iter().all(|&v| v == 0.0)), 1),
+            ),
+            (
+                "edge",
+                build(3, &toward(2, 3, |lo, _| lo[0] == 0.0 && lo[1] == 0.0), 1),
+            ),
+            ("face", build(4, &toward(3, 4, |_, hi| hi[2] == 1.0), 1)),
+        ]
+    })
+}
+
+/// Identity-like control points (unit-cube coordinates; pillow copies pushed out by c),
+/// optionally perturbed, and weights (1 or random in [0.5, 1.5]).
+fn controls(t: &TSplineTopology, perturb: bool, seed: u64) -> (Vec<DVec3>, Vec<f64>) {
+    let n = t.placement.side() as f64;
+    let mut rng = Rng(seed);
+    let mut pts = Vec::new();
+    let mut w = Vec::new();
+    let c = t.placement.c_units() as f64 / n;
+    for (nd, src) in t.nodes.iter().zip(node_sources(t)) {
+        // Cube nodes at their position; a pillow copy outside its octree node along the sum of
+        // the outward normals of the cube faces through that node (1 on a face, 2 on a cube
+        // edge, 3 at a corner).
+        let mut p = DVec3::from_array(nd.position.map(|v| v as f64 / n));
+        if let NodeSource::PillowCopy(k) = src {
+            let key = DVec3::from_array(k.map(|v| f64::from(v) / n));
+            let normal = DVec3::from_array(std::array::from_fn(|a| {
+                if k[a] == 0 {
+                    -1.0
+                } else if f64::from(k[a]) == n {
+                    1.0
+                } else {
+                    0.0
+                }
+            }));
+            p = key + normal * c;
+        }
+        if perturb {
+            p += DVec3::new(rng.unit() - 0.5, rng.unit() - 0.5, rng.unit() - 0.5) * (0.2 / n);
+            w.push(0.5 + rng.unit());
+        } else {
+            w.push(1.0);
+        }
+        pts.push(p);
+    }
+    (pts, w)
+}
+
+fn diag(t: &TSplineTopology) -> f64 {
+    let n = t.placement.side() as f64;
+    3f64.sqrt() * (1.0 + 2.0 * t.placement.c_units() as f64 / n)
+}
+
+/// Largest geometry and function-trace jumps over all Bézier faces (5×5 interior samples).
+fn face_jumps(
+    t: &TSplineTopology,
+    ext: &Extraction,
+    weights: &[f64],
+    functions: bool,
+) -> (f64, f64, usize) {
+    let faces = bezier_faces(t, ext);
+    let (mut gx, mut gf) = (0.0f64, 0.0f64);
+    for f in &faces {
+        let [e0, e1] = f.elements.map(|e| &ext.elements[e as usize]);
+        let inv = f.xform.inverse();
+        let a = f.axis as usize;
+        let (u, v) = ((a + 1) % 3, (a + 2) % 3);
+        for i in 0..5 {
+            for j in 0..5 {
+                let mut p = [f.lo[a] as f64; 3];
+                p[u] = f.lo[u] as f64 + (i as f64 + 0.5) / 5.0 * (f.hi[u] - f.lo[u]) as f64;
+                p[v] = f.lo[v] as f64 + (j as f64 + 0.5) / 5.0 * (f.hi[v] - f.lo[v]) as f64;
+                let s0 = e0.local(p);
+                let s1 = e1.local(apply_xform(&inv, p));
+                let (x0, x1) = (e0.bezier.eval(s0), e1.bezier.eval(s1));
+                gx = gx.max((x0 - x1).length());
+                if !functions {
+                    continue;
+                }
+                let (r0, r1) = (
+                    e0.rational_basis(s0, weights),
+                    e1.rational_basis(s1, weights),
+                );
+                let mut vals: Vec<(u32, f64)> = e0.functions.iter().copied().zip(r0).collect();
+                vals.extend(e1.functions.iter().copied().zip(r1.into_iter().map(|x| -x)));
+                vals.sort_by_key(|x| x.0);
+                let mut k = 0;
+                while k < vals.len() {
+                    let mut s = vals[k].1;
+                    let mut m = k + 1;
+                    while m < vals.len() && vals[m].0 == vals[k].0 {
+                        s += vals[m].1;
+                        m += 1;
+                    }
+                    gf = gf.max(s.abs());
+                    k = m;
+                }
+            }
+        }
+    }
+    (gx / diag(t), gf, faces.len())
+}
+
+#[test]
+fn extraction_is_watertight_with_partition_of_unity() {
+    for (name, t) in extraction_meshes() {
+        for perturb in [false, true] {
+            let (c, w) = controls(t, perturb, 3);
+            let ext = extract(t, &c, &w).unwrap_or_else(|e| panic!("{name}: {e}"));
+            let st = ext.stats;
+            eprintln!("{name} perturbed={perturb}: {st:?}");
+            assert!(st.max_frozen_jump < 1e-12, "{name}: {st:?}");
+            assert!(st.n_reconciled > 0 && st.n_reconciled <= st.n_bezier);
+            let mut rng = Rng(17);
+            let (mut pu, mut repro, mut checked) = (0.0f64, 0.0f64, 0usize);
+            for b in &ext.elements {
+                let e = &t.placement.elements()[b.element as usize];
+                for _ in 0..2 {
+                    let s = DVec3::new(rng.unit(), rng.unit(), rng.unit()) * 0.96 + 0.02;
+                    let r = b.rational_basis(s, &w);
+                    pu = pu.max((r.iter().sum::<f64>() - 1.0).abs());
+                    if b.reconciled {
+                        continue;
+                    }
+                    let u: [f64; 3] =
+                        std::array::from_fn(|k| b.lo[k] as f64 + s[k] * (b.hi[k] - b.lo[k]) as f64);
+                    let nb = b.basis(s);
+                    for (a, v) in b.functions.iter().zip(nb) {
+                        let entry = t.ien[b.element as usize]
+                            .iter()
+                            .find(|x| x.node == *a)
+                            .expect("row of an IEN function");
+                        repro = repro.max((basis(&entry.knots, u) - v).abs());
+                        checked += 1;
+                    }
+                    let _ = e;
+                }
+            }
+            assert!(pu < 1e-12, "{name}: partition of unity {pu:e}");
+            assert!(repro < 1e-12, "{name}: basis reproduction {repro:e}");
+            // Function traces with the random weights (they do not depend on the points).
+            let (gx, gf, nf) = face_jumps(t, &ext, &w, perturb);
+            eprintln!(
+                "{name}: {nf} faces, geometry jump {gx:e}, function jump {gf:e}, {checked} reproduced values"
+            );
+            assert!(gx < 1e-12, "{name}: geometry gap {gx:e}");
+            assert!(gf < 1e-12, "{name}: function trace gap {gf:e}");
+        }
+    }
+}
+
+/// Derivatives of a row polynomial in parametric units, mapped to side 0's frame and scaled
+/// by side 0's extents: (value, h·gradient, h h·Hessian).
+fn jet_in_frame0(
+    row: &[f64],
+    s: DVec3,
+    ext: [f64; 3],
+    to0: &tsolid::tspline::Xform,
+    h0: [f64; 3],
+) -> [f64; 13] {
+    let (v, g, h) = polynomial_jet(row, s);
+    let mut out = [0.0; 13];
+    out[0] = v;
+    for k in 0..3 {
+        let j = to0.perm[k] as usize;
+        let sk = f64::from(to0.sign[k]);
+        out[1 + k] = sk * g[j] / ext[j] * h0[k];
+        for l in 0..3 {
+            let m = to0.perm[l] as usize;
+            let sl = f64::from(to0.sign[l]);
+            out[4 + 3 * k + l] = sk * sl * h[j][m] / (ext[j] * ext[m]) * h0[k] * h0[l];
+        }
+    }
+    out
+}
+
+#[test]
+fn c2_outside_the_reconciled_zone() {
+    for (name, t) in extraction_meshes() {
+        let (c, w) = controls(t, true, 5);
+        let ext = extract(t, &c, &w).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let faces = bezier_faces(t, &ext);
+        let (mut worst, mut n_faces) = (0.0f64, 0usize);
+        for f in &faces {
+            let [e0, e1] = f.elements.map(|e| &ext.elements[e as usize]);
+            if e0.reconciled || e1.reconciled {
+                continue;
+            }
+            n_faces += 1;
+            let inv = f.xform.inverse();
+            let a = f.axis as usize;
+            let (u, v) = ((a + 1) % 3, (a + 2) % 3);
+            for (i, j) in [(0.2, 0.3), (0.5, 0.5), (0.8, 0.7)] {
+                let mut p = [f.lo[a] as f64; 3];
+                p[u] = f.lo[u] as f64 + i * (f.hi[u] - f.lo[u]) as f64;
+                p[v] = f.lo[v] as f64 + j * (f.hi[v] - f.lo[v]) as f64;
+                let (s0, s1) = (e0.local(p), e1.local(apply_xform(&inv, p)));
+                let h0 = e0.extent();
+                let id = tsolid::tspline::Xform::IDENTITY;
+                let mut ids: Vec<u32> = e0.functions.iter().chain(&e1.functions).copied().collect();
+                ids.sort_unstable();
+                ids.dedup();
+                for a_id in ids {
+                    let jet = |el: &tsolid::tspline::BezierElement, s, xf| {
+                        el.functions
+                            .binary_search(&a_id)
+                            .map(|r| {
+                                jet_in_frame0(
+                                    &el.operator[r * 64..(r + 1) * 64],
+                                    s,
+                                    el.extent(),
+                                    xf,
+                                    h0,
+                                )
+                            })
+                            .unwrap_or([0.0; 13])
+                    };
+                    let (j0, j1) = (jet(e0, s0, &id), jet(e1, s1, &f.xform));
+                    let scale = j0.iter().chain(&j1).fold(1e-300f64, |m, x| m.max(x.abs()));
+                    for q in 0..13 {
+                        worst = worst.max((j0[q] - j1[q]).abs() / scale.max(1e-3));
+                    }
+                }
+            }
+        }
+        eprintln!(
+            "{name}: {n_faces} of {} Bézier faces outside the zone, {} of {} Bézier elements reconciled, worst C2 jump {worst:e}",
+            faces.len(),
+            ext.stats.n_reconciled,
+            ext.stats.n_bezier
+        );
+        assert!(worst < 1e-9, "{name}: C2 jump {worst:e}");
+        if ext.stats.n_reconciled < ext.stats.n_bezier {
+            assert!(n_faces > 0, "{name}: no face outside the zone");
+        }
+    }
+}
+
+/// Greville abscissae (t1 + t2 + t3)/3 of every node's canonical knot vectors, in unit-cube
+/// coordinates.
+fn greville(t: &TSplineTopology) -> Vec<DVec3> {
+    let n = t.placement.side() as f64;
+    t.nodes
+        .iter()
+        .zip(&t.intervals)
+        .map(|(nd, iv)| {
+            DVec3::from_array(std::array::from_fn(|k| {
+                let kn = tsolid::tspline::knots_from_intervals(nd.position[k], iv[k]);
+                (kn[1] + kn[2] + kn[3]) as f64 / 3.0 / n
+            }))
+        })
+        .collect()
+}
+
+#[test]
+fn linear_parametric_reproduction_in_the_cube_chart() {
+    for (name, t) in extraction_meshes() {
+        let n = t.placement.side() as f64;
+        // Control points at the Greville points: a node next to a level change, or a slab node
+        // under the B0 boundary, is not its own Greville point.
+        let c = greville(t);
+        let w = vec![1.0; t.nodes.len()];
+        let ext = extract(t, &c, &w).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let mut rng = Rng(23);
+        // Linear precision holds where the basis is standard (Σ N_A = 1, theory §6.7); report
+        // the non-standard elements separately.
+        let (mut worst, mut worst_ns, mut checked, mut nonstandard) =
+            (0.0f64, 0.0f64, 0usize, 0usize);
+        for b in &ext.elements {
+            if b.reconciled || b.chart != Chart::Cube {
+                continue;
+            }
+            checked += 1;
+            let defect = b
+                .bezier
+                .weights
+                .iter()
+                .fold(0.0f64, |m, &x| m.max((x - 1.0).abs()));
+            nonstandard += usize::from(defect > 1e-13);
+            for _ in 0..3 {
+                let s = DVec3::new(rng.unit(), rng.unit(), rng.unit());
+                let u = DVec3::from_array(std::array::from_fn(|k| {
+                    (b.lo[k] as f64 + s[k] * (b.hi[k] - b.lo[k]) as f64) / n
+                }));
+                let err = (b.bezier.eval(s) - u).length();
+                if defect > 1e-13 {
+                    worst_ns = worst_ns.max(err);
+                } else {
+                    worst = worst.max(err);
+                }
+            }
+        }
+        eprintln!(
+            "{name}: {checked} cube-chart elements outside the zone, identity error {worst:e}; {nonstandard} non-standard (Σ N ≠ 1) with error {worst_ns:e}"
+        );
+        assert!(worst < 1e-12, "{name}: {worst:e}");
+        assert!(
+            nonstandard * 4 <= checked,
+            "{name}: {nonstandard} of {checked} non-standard"
+        );
+        if ext.stats.n_reconciled < ext.stats.n_bezier {
+            assert!(checked > 0, "{name}");
+        }
+    }
+}
+
+#[test]
+fn identity_like_geometry_is_certified_positive_outside_the_zone() {
+    for (name, t) in extraction_meshes() {
+        let (c, w) = controls(t, false, 0);
+        let ext = extract(t, &c, &w).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let mut min_sj = f64::INFINITY;
+        // [outside, zone] × [positive, not certified, inverted]
+        let mut counts = [[0usize; 3]; 2];
+        for (i, b) in ext.elements.iter().enumerate() {
+            let cert = certify(&b.bezier, 1);
+            let class = match cert.class {
+                CertificateClass::CertifiedPositive => 0,
+                CertificateClass::NotCertified => 1,
+                CertificateClass::ProvenInverted => 2,
+            };
+            counts[usize::from(b.reconciled)][class] += 1;
+            if !b.reconciled {
+                assert_eq!(
+                    class, 0,
+                    "{name}: Bézier element {i} (T-mesh {}, {:?} {:?}..{:?}): {cert:?}",
+                    b.element, b.chart, b.lo, b.hi
+                );
+                min_sj = gauss_scaled_jacobians(&b.bezier)
+                    .iter()
+                    .fold(min_sj, |m, &x| m.min(x));
+            }
+        }
+        eprintln!(
+            "{name}: certificate [positive, not certified, inverted] outside the zone {:?}, in the zone {:?}; min Gauss scaled Jacobian outside {min_sj:.4}",
+            counts[0], counts[1]
+        );
+        if ext.stats.n_reconciled < ext.stats.n_bezier {
+            assert!(counts[0][0] > 0 && min_sj > 0.0, "{name}");
+        }
+    }
+}
+
+#[test]
+fn node_sources_point_at_octree_nodes() {
+    let t = build(3, &toward(1, 3, |lo, _| lo[0] == 0.0 && lo[1] == 0.0), 2);
+    let n = t.placement.side();
+    let src = node_sources(&t);
+    let octree: BTreeSet<[u32; 3]> = src
+        .iter()
+        .filter_map(|s| match s {
+            NodeSource::Octree(k) => Some(*k),
+            NodeSource::PillowCopy(_) => None,
+        })
+        .collect();
+    let mut copies = BTreeSet::new();
+    for (nd, s) in t.nodes.iter().zip(&src) {
+        match (nd.chart, s) {
+            (Chart::Cube, NodeSource::Octree(k)) => {
+                assert_eq!(k.map(i64::from), nd.position)
+            }
+            (Chart::Slab(f), NodeSource::PillowCopy(k)) => {
+                let a = f.axis();
+                assert_eq!(i64::from(k[a]), if f.side() == 1 { n } else { 0 });
+                assert!(octree.contains(k), "copy of a missing octree node {k:?}");
+                assert!(nd.on_boundary);
+                copies.insert(*k);
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+    // Every octree node on the cube surface has exactly one pillow copy.
+    let surface = octree
+        .iter()
+        .filter(|k| k.iter().any(|&v| v == 0 || i64::from(v) == n))
+        .count();
+    assert_eq!(copies.len(), surface);
+    assert_eq!(t.nodes.len(), octree.len() + copies.len());
+}
+
+#[test]
+fn extraction_is_deterministic_across_thread_counts() {
+    let t = build(3, &toward(1, 3, |lo, _| lo[2] == 0.0), 1);
+    let (c, w) = controls(&t, true, 9);
+    let hash = |threads: usize| {
+        let pool = tsolid::par::thread_pool(threads).expect("pool");
+        let ext = pool.install(|| extract(&t, &c, &w).expect("extract"));
+        let mut h = Fingerprinter::new();
+        for b in &ext.elements {
+            h.u64(u64::from(b.element));
+            for &a in &b.functions {
+                h.u64(u64::from(a));
+            }
+            for x in b.operator.iter().chain(&b.bezier.weights) {
+                h.u64(x.to_bits());
+            }
+        }
+        h.finish()
+    };
+    assert_eq!(hash(1), hash(2));
+}

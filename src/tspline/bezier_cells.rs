@@ -16,6 +16,9 @@ pub struct BezierBox {
     pub hi: [i64; 3],
 }
 
+/// Index-space bounding box of a union-find class and its cell count.
+type ClassBox = ([usize; 3], [usize; 3], usize);
+
 fn find(parent: &mut [u32], mut i: u32) -> u32 {
     while parent[i as usize] != i {
         let p = parent[i as usize];
@@ -82,7 +85,7 @@ pub(crate) fn bezier_cells(
         }
     }
     // Classes in order of their first cell; bounding boxes in index space.
-    let mut bbox: Vec<Option<([usize; 3], [usize; 3], usize)>> = vec![None; n_cells];
+    let mut bbox: Vec<Option<ClassBox>> = vec![None; n_cells];
     let mut order = Vec::new();
     for z in 0..dims[2] {
         for y in 0..dims[1] {

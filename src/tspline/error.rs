@@ -1,7 +1,7 @@
 //! Errors of the T-spline topology kernels.
 
 /// Why a placement or a topology could not be built.
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum TSplineError {
     /// Lmax above the supported maximum.
     #[error("lmax {lmax} exceeds the supported maximum {max}")]
@@ -69,5 +69,43 @@ pub enum TSplineError {
         cells: usize,
         /// Fine cells of its bounding box.
         bbox_cells: usize,
+    },
+    /// `control` or `weights` do not have one entry per topology node.
+    #[error("{nodes} nodes but {control} control points and {weights} weights")]
+    ControlCount {
+        /// Number of topology nodes.
+        nodes: usize,
+        /// Number of control points given.
+        control: usize,
+        /// Number of weights given.
+        weights: usize,
+    },
+    /// A 1-D extraction row failed (a knot plane inside a Bézier box: an internal invariant).
+    #[error("element {element}: extraction row failed: {source}")]
+    Row {
+        /// T-mesh element index.
+        element: usize,
+        /// The 1-D failure.
+        source: crate::math::bspline::BsplineError,
+    },
+    /// The rational Bézier form of a Bézier element could not be built (bad weight or
+    /// non-finite control point).
+    #[error("bezier element {bezier} (T-mesh element {element}): {source}")]
+    Bezier {
+        /// Bézier element index.
+        bezier: usize,
+        /// T-mesh element index.
+        element: usize,
+        /// The failure.
+        source: crate::bezier::BezierError,
+    },
+    /// After the conforming split of the reconciled zone two zone Bézier elements still share
+    /// a face piece that is not a whole face of both (an internal invariant).
+    #[error("zone bezier elements {a} and {b} meet on a partial face")]
+    NonConformingZone {
+        /// First Bézier element.
+        a: usize,
+        /// Second Bézier element.
+        b: usize,
     },
 }

@@ -7,7 +7,7 @@ use std::collections::BinaryHeap;
 use super::index::{IntMap, IntSet, Views};
 use super::knots::KnotIntervals;
 use super::nodes::{Node, NodeTable};
-use super::placement::{Placement, PlacedElement};
+use super::placement::{PlacedElement, Placement};
 use super::xform::{knots_from_intervals, Xform};
 
 /// Geometric stop of the IEN search: an element image is expanded (its face neighbours
@@ -152,6 +152,30 @@ pub(crate) struct IenCtx<'a> {
     pub irregular: &'a IntMap<(u32, u32), KnotIntervals>,
     /// Reach per element ([`element_reach`]).
     pub reach: &'a [i64],
+    /// The per-chart views (for rejecting wrapped-around images).
+    pub views: &'a Views,
+}
+
+/// Whether the image `(g, xf)` of an element, drawn in the target chart's view, overlaps
+/// (open interiors) any element image of that view other than itself: such an image was
+/// reached by a path winding around an extraordinary edge and lies on top of the real mesh,
+/// so it is not a valid placement. Images in the "missing quadrants" (no real element) are
+/// the genuine holonomy ambiguity and are kept.
+fn wrapped_image(
+    view: &super::index::View,
+    g: u32,
+    xf: &Xform,
+    box_: (&[i64; 3], &[i64; 3]),
+    cand: &mut Vec<u32>,
+) -> bool {
+    let (lo, hi) = xf.apply_box(*box_.0, *box_.1);
+    view.index.box_candidates(lo, hi, cand);
+    cand.iter().any(|&c| {
+        let b = view.index.get(c);
+        let overlaps = (0..3).all(|k| b.lo[k] < hi[k] && lo[k] < b.hi[k]);
+        let im = view.images[c as usize];
+        overlaps && !(im.elem == g && im.xf == *xf)
+    })
 }
 
 fn dist_inf(lo: [i64; 3], hi: [i64; 3], e: &PlacedElement) -> i64 {
@@ -191,6 +215,10 @@ impl XformTable {
     }
 }
 
+/// A candidate image of a node: node, distance of the image to the element, best path, map,
+/// knots.
+type NodeImage = (u32, i64, PathKey, Xform, [[i64; 5]; 3]);
+
 /// IEN of element `target`, sorted by node id, and the holonomy flags found on the way.
 pub(crate) fn element_ien(target: usize, ctx: &IenCtx<'_>) -> (Vec<IenEntry>, Vec<HolonomyFlag>) {
     let e = &ctx.elements[target];
@@ -202,9 +230,14 @@ pub(crate) fn element_ien(target: usize, ctx: &IenCtx<'_>) -> (Vec<IenEntry>, Ve
     let id0 = xforms.id(Xform::IDENTITY);
     heap.push(Reverse((0, 0, target as u32, id0)));
     seen.insert(key_of(target as u32, id0));
+    let view = ctx.views.of(e.chart);
+    let mut cand = Vec::new();
     while let Some(Reverse((d, hops, g, xid))) = heap.pop() {
         let xf = xforms.0[xid as usize];
         let ge = &ctx.elements[g as usize];
+        if !xf.is_identity() && wrapped_image(view, g, &xf, (&ge.lo, &ge.hi), &mut cand) {
+            continue;
+        }
         let key: PathKey = (ge.chart != e.chart, d, hops, g);
         let mut any_active = false;
         for &(node, node_to_g) in &ctx.nodes.corners[g as usize] {
@@ -244,9 +277,9 @@ pub(crate) fn element_ien(target: usize, ctx: &IenCtx<'_>) -> (Vec<IenEntry>, Ve
             }
         }
     }
-    // Per node: every distinct active map with its best path; keep the image of the node
-    // nearest to the element, then the best path, then the map itself; flag the others.
-    let mut per_node: Vec<(u32, i64, PathKey, Xform, [[i64; 5]; 3])> = cands
+    // Per node: every distinct active map with its best path; keep the best path (own chart
+    // first, then nearest, then fewest hops), then the map itself; flag the others.
+    let mut per_node: Vec<NodeImage> = cands
         .into_iter()
         .map(|(k, c)| {
             let n = (k >> 16) as u32;
@@ -255,7 +288,7 @@ pub(crate) fn element_ien(target: usize, ctx: &IenCtx<'_>) -> (Vec<IenEntry>, Ve
             (n, dist_inf(t, t, e), c.key, x, c.knots)
         })
         .collect();
-    per_node.sort_unstable_by_key(|&(n, dn, key, x, _)| (n, dn, key, x));
+    per_node.sort_unstable_by_key(|&(n, dn, key, x, _)| (n, key, dn, x));
     let mut ien: Vec<IenEntry> = Vec::new();
     let mut flags = Vec::new();
     for (node, _, _, node_xf, knots) in per_node {

@@ -13,7 +13,12 @@
 //!   found by a Dijkstra search over face adjacency carrying exact frame maps with a geometric
 //!   stop, plus holonomy flags (§2.6);
 //! * per element its Bézier boxes (§5.1);
-//! * the interior faces and the conflicting ones (gap detection, §3.2–3.3 step B).
+//! * the interior faces and the conflicting ones (gap detection, §3.2–3.3 step B);
+//!
+//! and, from a topology plus control points and weights, the gap-free Bézier extraction
+//! [`extract`] (§3.3 steps A and C, §5: extraction operators, reconciled zone, rational Bézier
+//! elements), the Bézier face adjacency [`bezier_faces`] for watertightness and continuity
+//! checks, and [`node_sources`] (topology node → octree node or its pillow copy).
 //!
 //! Frames: every element's frame is its chart's global integer frame (the cube chart and the
 //! six slabs all use cube coordinates, slabs placed outside their faces). Frame maps between
@@ -25,6 +30,7 @@
 mod bezier_cells;
 mod conflicts;
 mod error;
+mod extract;
 mod ien;
 mod index;
 mod knots;
@@ -37,6 +43,10 @@ pub use conflicts::{
     cube_edge_distance, find_face_conflicts, ConflictKind, FaceConflict, FunctionConflict,
 };
 pub use error::TSplineError;
+pub use extract::{
+    apply_xform, bernstein64, bezier_faces, extract, node_sources, polynomial_jet, BezierElement,
+    BezierFace, Extraction, ExtractionStats, NodeSource,
+};
 pub use ien::{HolonomyFlag, IenEntry, InteriorFace, STOP_HOPS};
 pub use knots::KnotIntervals;
 pub use nodes::{Node, NodeKind};
@@ -189,6 +199,7 @@ impl TSplineTopology {
             nodes: &table,
             intervals: &intervals,
             irregular: &irregular,
+            views: &views,
         };
         let per_elem = crate::par::map_range(els.len(), |e| {
             let (list, flags) = ien::element_ien(e, &ctx);

@@ -132,7 +132,9 @@ fn t_junction_kind(chart: Chart, p: [i64; 3], placement: &Placement, views: &Vie
     let mut kind = NodeKind::Regular;
     for &i in &cand {
         let b = view.index.get(i);
-        let at_bound = (0..3).filter(|&k| p[k] == b.lo[k] || p[k] == b.hi[k]).count();
+        let at_bound = (0..3)
+            .filter(|&k| p[k] == b.lo[k] || p[k] == b.hi[k])
+            .count();
         match at_bound {
             1 => return NodeKind::FaceTJunction,
             2 => kind = NodeKind::EdgeTJunction,

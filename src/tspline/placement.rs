@@ -134,7 +134,11 @@ impl Placement {
         }
         let covered: u128 = elements
             .iter()
-            .map(|e| (0..3).map(|k| (e.hi[k] - e.lo[k]) as u128).product::<u128>())
+            .map(|e| {
+                (0..3)
+                    .map(|k| (e.hi[k] - e.lo[k]) as u128)
+                    .product::<u128>()
+            })
             .sum();
         let expected = (n as u128).pow(3);
         let index = BoxIndex::new(

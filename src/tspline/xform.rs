@@ -134,7 +134,13 @@ impl Fingerprint for Xform {
 
 /// Knot vector `t + [−(i0+i1), −i1, 0, i2, i2+i3]` of one axis from its intervals.
 pub fn knots_from_intervals(t: i64, iv: [i64; 4]) -> [i64; 5] {
-    [t - iv[0] - iv[1], t - iv[1], t, t + iv[2], t + iv[2] + iv[3]]
+    [
+        t - iv[0] - iv[1],
+        t - iv[1],
+        t,
+        t + iv[2],
+        t + iv[2] + iv[3],
+    ]
 }
 
 #[cfg(test)]

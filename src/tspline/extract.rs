@@ -1,0 +1,840 @@
+//! Bézier extraction of the solid T-spline with the gap-free "measure, then reconcile" scheme
+//! (T2 of docs/tspline-theory.md §3.3), and the node → octree source map for the integrator.
+//!
+//! * **Step A** (seed-literal): for every T-mesh element and every Bézier box, one extraction
+//!   row per active function from its local knot vectors in the element frame (1-D rows of
+//!   [`crate::math::bspline::extraction_row`], Kronecker product by [`function_row`], 64
+//!   columns, ξ fastest).
+//! * **Step B** (measure): the conflicting interior faces of [`TSplineTopology::conflicts`]
+//!   (different active sets or knot vectors on the two sides). The *reconciled zone* is every
+//!   T-mesh element whose closed box meets the closure of a conflicting face.
+//! * **Step C** (reconcile): the Bézier boxes of the zone are split (exactly: a sub-box row
+//!   is the extraction on the sub-box, which equals de Casteljau subdivision) until every face
+//!   piece shared by two zone elements is a whole face of a box on both sides (conforming).
+//!   Then every Bézier slot that is not a body slot and lies only on zone boxes gets, in every
+//!   box that has it, the average of the candidate columns (over the union of functions; with
+//!   per-function weights this is exactly the average of the homogeneous columns w_A·M[A,j]).
+//!   Slots on the closure of a non-zone element are frozen: no conflicting face reaches them,
+//!   so all sides already agree there (the extraction reports the largest disagreement it saw,
+//!   [`ExtractionStats::max_frozen_jump`]).
+//!
+//! Result: every shared slot has one column, so every function and the geometry are C0 across
+//! every face of the zone; boxes outside the zone are Step-A boxes, untouched (C2 where the
+//! knot vectors are). Rational partition of unity holds exactly (w^b is the column sum).
+
+use glam::DVec3;
+
+use crate::bezier::element::{function_row, tricubic_basis, RationalBezier, N_TRICUBIC};
+
+use super::error::TSplineError;
+use super::index::Views;
+use super::placement::{canonical, Chart};
+use super::xform::Xform;
+use super::TSplineTopology;
+
+/// One Bézier element of the extraction.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BezierElement {
+    /// Parent T-mesh element (index into the placement's elements).
+    pub element: u32,
+    /// Chart (frame) of the parent element.
+    pub chart: Chart,
+    /// Lower corner of the parametric box, units of 2^-lmax, element frame.
+    pub lo: [i64; 3],
+    /// Upper corner.
+    pub hi: [i64; 3],
+    /// Global function ids (topology node ids) of the operator rows, ascending.
+    pub functions: Vec<u32>,
+    /// Extraction operator, `functions.len() × 64`, row-major, columns ξ fastest:
+    /// N_A(s) = Σ_j operator[A·64 + j] B_j(s) on this box (s ∈ [0,1]³).
+    pub operator: Vec<f64>,
+    /// Whether the element lies in the reconciled zone (its columns may be averages).
+    pub reconciled: bool,
+    /// The rational Bézier form: w^b_j = Σ_A w_A M[A,j], w^b_j P^b_j = Σ_A w_A M[A,j] C_A.
+    pub bezier: RationalBezier,
+}
+
+impl BezierElement {
+    /// Bézier reference coordinates s ∈ [0,1]³ of a parametric point u (element frame, units).
+    pub fn local(&self, u: [f64; 3]) -> DVec3 {
+        DVec3::from_array(std::array::from_fn(|k| {
+            (u[k] - self.lo[k] as f64) / (self.hi[k] - self.lo[k]) as f64
+        }))
+    }
+
+    /// Extents of the box per axis, in units.
+    pub fn extent(&self) -> [f64; 3] {
+        std::array::from_fn(|k| (self.hi[k] - self.lo[k]) as f64)
+    }
+
+    /// The polynomial functions N_A(s) = Σ_j M[A,j] B_j(s), one per row.
+    pub fn basis(&self, s: DVec3) -> Vec<f64> {
+        crate::bezier::element::extracted_basis(&self.operator, s)
+    }
+
+    /// The rational basis R_A(s) = w_A N_A(s) / W(s), one per row; `weights` indexed like the
+    /// topology nodes (the ones passed to [`extract`]).
+    pub fn rational_basis(&self, s: DVec3, weights: &[f64]) -> Vec<f64> {
+        let n = self.basis(s);
+        let w = self.bezier.weight(s);
+        n.iter()
+            .zip(&self.functions)
+            .map(|(v, &a)| weights[a as usize] * v / w)
+            .collect()
+    }
+}
+
+/// Figures of one extraction.
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ExtractionStats {
+    /// Bézier elements after Step C.
+    pub n_bezier: usize,
+    /// Bézier boxes of Step A (theory §5.1; Table 1's "Bézier elements").
+    pub n_step_a_boxes: usize,
+    /// T-mesh elements in the reconciled zone.
+    pub n_zone_elements: usize,
+    /// Bézier elements in the reconciled zone (after the conforming split).
+    pub n_reconciled: usize,
+    /// Shared slot locations (≥ 2 boxes) whose columns were averaged.
+    pub n_averaged_slots: usize,
+    /// Largest |candidate − average| over averaged slot columns (operator units, entries ≤ 1):
+    /// the size of the gaps Step C closed.
+    pub max_slot_jump: f64,
+    /// Shared slot locations that were frozen (on a non-zone element).
+    pub n_frozen_slots: usize,
+    /// Largest |candidate − average| over frozen shared slots (round-off if the zone is
+    /// closed correctly).
+    pub max_frozen_jump: f64,
+}
+
+/// The extracted T-spline: Bézier elements grouped by T-mesh element.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Extraction {
+    /// Bézier elements, T-mesh element by T-mesh element.
+    pub elements: Vec<BezierElement>,
+    /// `first[e]..first[e + 1]` are the Bézier elements of T-mesh element e.
+    pub first: Vec<usize>,
+    /// Per T-mesh element: in the reconciled zone.
+    pub zone: Vec<bool>,
+    /// Figures.
+    pub stats: ExtractionStats,
+}
+
+/// A face piece of positive area shared by two Bézier elements.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct BezierFace {
+    /// The two Bézier elements (indices into [`Extraction::elements`]).
+    pub elements: [u32; 2],
+    /// Map from `elements[1]`'s frame to `elements[0]`'s frame.
+    pub xform: Xform,
+    /// Normal axis in `elements[0]`'s frame.
+    pub axis: u8,
+    /// Lower corner of the shared piece (element 0's frame, `lo[axis] == hi[axis]`).
+    pub lo: [i64; 3],
+    /// Upper corner.
+    pub hi: [i64; 3],
+}
+
+/// Where a topology node comes from in the pillowed octree, for assigning control points.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+pub enum NodeSource {
+    /// A cube-chart node: the octree node at this integer key.
+    Octree([u32; 3]),
+    /// A slab node on the outer boundary: the pillow copy of the octree boundary node at
+    /// this key (the node's position projected back onto its cube face).
+    PillowCopy([u32; 3]),
+}
+
+/// For every topology node (same order as [`TSplineTopology::nodes`]) its source in the
+/// pillowed octree. Keys are in units of 2^-lmax of the placement; the integrator's octree
+/// uses units of 2^-20 (`MAX_LEVEL` = 20) whatever the tree depth, so build the placement with
+/// `lmax = 20` (and `c_units = c·2^20`) to get the octree's keys directly, or multiply the keys
+/// by 2^(20 − lmax). Every slab node lies on the outer boundary (there is one pillow layer),
+/// including the crease copies of cube-edge nodes and the corner copies A'..H'.
+pub fn node_sources(topo: &TSplineTopology) -> Vec<NodeSource> {
+    let n = topo.placement.side();
+    topo.nodes
+        .iter()
+        .map(|nd| {
+            let key = nd.position.map(|v| v.clamp(0, n) as u32);
+            match nd.chart {
+                Chart::Cube => NodeSource::Octree(key),
+                Chart::Slab(_) => NodeSource::PillowCopy(key),
+            }
+        })
+        .collect()
+}
+
+/// Value, gradient and Hessian (with respect to s) of the tricubic Bernstein polynomial with
+/// coefficients `row` (64, ξ fastest) at s: the continuity diagnostics of theory §6.4.
+pub fn polynomial_jet(row: &[f64], s: DVec3) -> (f64, [f64; 3], [[f64; 3]; 3]) {
+    let jets: [[[f64; 4]; 3]; 3] = std::array::from_fn(|k| cubic_jet(s[k]));
+    let mut v = 0.0;
+    let mut g = [0.0; 3];
+    let mut h = [[0.0; 3]; 3];
+    for kz in 0..4 {
+        for ky in 0..4 {
+            for kx in 0..4 {
+                let c = row[kx + 4 * ky + 16 * kz];
+                if c == 0.0 {
+                    continue;
+                }
+                let idx = [kx, ky, kz];
+                // d[order][axis]
+                let d = |axis: usize, order: usize| jets[axis][order][idx[axis]];
+                v += c * d(0, 0) * d(1, 0) * d(2, 0);
+                for a in 0..3 {
+                    let mut t = c;
+                    for b in 0..3 {
+                        t *= d(b, usize::from(a == b));
+                    }
+                    g[a] += t;
+                    for (b2, hab) in h[a].iter_mut().enumerate() {
+                        let mut t = c;
+                        for q in 0..3 {
+                            t *= d(q, usize::from(q == a) + usize::from(q == b2));
+                        }
+                        *hab += t;
+                    }
+                }
+            }
+        }
+    }
+    (v, g, h)
+}
+
+/// Cubic Bernstein values, first and second derivatives at s.
+fn cubic_jet(s: f64) -> [[f64; 4]; 3] {
+    let t = 1.0 - s;
+    [
+        [t * t * t, 3.0 * s * t * t, 3.0 * s * s * t, s * s * s],
+        [
+            -3.0 * t * t,
+            3.0 * t * t - 6.0 * s * t,
+            6.0 * s * t - 3.0 * s * s,
+            3.0 * s * s,
+        ],
+        [6.0 * t, 18.0 * s - 12.0, 6.0 - 18.0 * s, 6.0 * s],
+    ]
+}
+
+/// Rows of one Bézier box: functions of `e`'s IEN whose open support meets the open box.
+fn box_rows(
+    topo: &TSplineTopology,
+    e: usize,
+    lo: [i64; 3],
+    hi: [i64; 3],
+) -> Result<Vec<(u32, [f64; N_TRICUBIC])>, TSplineError> {
+    let (lof, hif) = (
+        DVec3::from_array(lo.map(|v| v as f64)),
+        DVec3::from_array(hi.map(|v| v as f64)),
+    );
+    let mut out = Vec::new();
+    for a in &topo.ien[e] {
+        if !(0..3).all(|k| a.knots[k][0] < hi[k] && lo[k] < a.knots[k][4]) {
+            continue;
+        }
+        let knots = a.knots.map(|r| r.map(|v| v as f64));
+        let row = function_row(&knots, lof, hif)
+            .map_err(|source| TSplineError::Row { element: e, source })?;
+        out.push((a.node, row));
+    }
+    Ok(out)
+}
+
+/// The T-mesh elements whose closed box meets the closure of a conflicting face.
+fn zone_elements(topo: &TSplineTopology, views: &Views) -> Vec<bool> {
+    let els = topo.placement.elements();
+    let mut zone = vec![false; els.len()];
+    let mut cand = Vec::new();
+    for c in &topo.conflicts {
+        let e0 = c.face.elements[0] as usize;
+        let view = views.of(els[e0].chart);
+        view.index.box_candidates(c.face.lo, c.face.hi, &mut cand);
+        for &i in &cand {
+            zone[view.images[i as usize].elem as usize] = true;
+        }
+        for &e in &c.face.elements {
+            zone[e as usize] = true;
+        }
+    }
+    zone
+}
+
+/// Bézier boxes of the zone elements, split (box by box, exactly) until every face piece
+/// shared by two zone boxes — inside one element or across a T-mesh face between zone
+/// elements — is a whole face of both. A box is cut only where the boundary of a neighbour's
+/// face crosses the interior of its own face, so refinement stays local (it cascades only
+/// along the cut plane until it meets an aligned box boundary).
+fn zone_boxes(topo: &TSplineTopology, zone: &[bool]) -> Vec<Vec<([i64; 3], [i64; 3])>> {
+    let mut boxes: Vec<Vec<([i64; 3], [i64; 3])>> = (0..zone.len())
+        .map(|e| {
+            if zone[e] {
+                topo.bezier[e].iter().map(|b| (b.lo, b.hi)).collect()
+            } else {
+                Vec::new()
+            }
+        })
+        .collect();
+    let faces: Vec<_> = topo
+        .faces
+        .iter()
+        .filter(|f| zone[f.elements[0] as usize] && zone[f.elements[1] as usize])
+        .collect();
+    let zone_ids: Vec<usize> = (0..zone.len()).filter(|&e| zone[e]).collect();
+    loop {
+        // Cuts (element, box, axis, coordinate).
+        let mut cuts: Vec<(usize, usize, usize, i64)> = Vec::new();
+        let inner = crate::par::map(&zone_ids, |&e| {
+            let list = &boxes[e];
+            let mut out = Vec::new();
+            for i in 0..list.len() {
+                for j in 0..list.len() {
+                    if i == j {
+                        continue;
+                    }
+                    let (p, q) = (list[i], list[j]);
+                    for a in 0..3 {
+                        if !(p.1[a] == q.0[a] || q.1[a] == p.0[a]) {
+                            continue;
+                        }
+                        let tang = (0..3).filter(|&k| k != a);
+                        if !tang.clone().all(|k| p.0[k] < q.1[k] && q.0[k] < p.1[k]) {
+                            continue;
+                        }
+                        for k in tang {
+                            for v in [q.0[k], q.1[k]] {
+                                if p.0[k] < v && v < p.1[k] {
+                                    out.push((e, i, k, v));
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+            out
+        });
+        cuts.extend(inner.into_iter().flatten());
+        let across = crate::par::map(&faces, |f| {
+            let [a, b] = f.elements.map(|e| e as usize);
+            let pairs_b = face_pairs_mixed(f, &boxes[a], &boxes[b]);
+            let mut out = Vec::new();
+            for (i, j) in pairs_b {
+                let (pa, pb) = (boxes[a][i], boxes[b][j]);
+                let (blo, bhi) = f.xform.apply_box(pb.0, pb.1);
+                for k in (0..3).filter(|&k| k != f.axis as usize) {
+                    for v in [blo[k], bhi[k]] {
+                        if pa.0[k] < v && v < pa.1[k] {
+                            out.push((a, i, k, v));
+                        }
+                    }
+                    let jb = f.xform.perm[k] as usize;
+                    let (s, t) = (i64::from(f.xform.sign[k]), f.xform.t[k]);
+                    for v in [pa.0[k], pa.1[k]] {
+                        let vb = s * (v - t);
+                        if pb.0[jb] < vb && vb < pb.1[jb] {
+                            out.push((b, j, jb, vb));
+                        }
+                    }
+                }
+            }
+            out
+        });
+        cuts.extend(across.into_iter().flatten());
+        if cuts.is_empty() {
+            break;
+        }
+        cuts.sort_unstable();
+        cuts.dedup();
+        // Apply: every cut box becomes the grid of its cuts.
+        let mut c = 0;
+        while c < cuts.len() {
+            let (e, i) = (cuts[c].0, cuts[c].1);
+            let mut planes: [Vec<i64>; 3] =
+                std::array::from_fn(|k| vec![boxes[e][i].0[k], boxes[e][i].1[k]]);
+            while c < cuts.len() && (cuts[c].0, cuts[c].1) == (e, i) {
+                planes[cuts[c].2].push(cuts[c].3);
+                c += 1;
+            }
+            for p in &mut planes {
+                p.sort_unstable();
+                p.dedup();
+            }
+            let mut pieces = Vec::new();
+            for z in planes[2].windows(2) {
+                for y in planes[1].windows(2) {
+                    for x in planes[0].windows(2) {
+                        pieces.push(([x[0], y[0], z[0]], [x[1], y[1], z[1]]));
+                    }
+                }
+            }
+            // Mark the original for replacement: first piece in place, the rest appended.
+            boxes[e][i] = pieces[0];
+            boxes[e].extend_from_slice(&pieces[1..]);
+        }
+    }
+    for list in &mut boxes {
+        list.sort_unstable_by_key(|b| (b.0[2], b.0[1], b.0[0]));
+    }
+    boxes
+}
+
+/// Pairs (box of element a, box of element b) sharing a piece of T-mesh face `f`.
+fn face_pairs_mixed(
+    f: &super::ien::InteriorFace,
+    side0: &[([i64; 3], [i64; 3])],
+    side1: &[([i64; 3], [i64; 3])],
+) -> Vec<(usize, usize)> {
+    let a = f.axis as usize;
+    let plane = f.lo[a];
+    let touching = |lo: [i64; 3], hi: [i64; 3]| {
+        (lo[a] == plane || hi[a] == plane)
+            && (0..3)
+                .filter(|&k| k != a)
+                .all(|k| lo[k] < f.hi[k] && f.lo[k] < hi[k])
+    };
+    let s0: Vec<(usize, [i64; 3], [i64; 3])> = side0
+        .iter()
+        .enumerate()
+        .map(|(i, b)| (i, b.0, b.1))
+        .filter(|&(_, lo, hi)| touching(lo, hi))
+        .collect();
+    let s1: Vec<(usize, [i64; 3], [i64; 3])> = side1
+        .iter()
+        .enumerate()
+        .map(|(i, b)| {
+            let (lo, hi) = f.xform.apply_box(b.0, b.1);
+            (i, lo, hi)
+        })
+        .filter(|&(_, lo, hi)| touching(lo, hi))
+        .collect();
+    let mut out = Vec::new();
+    for &(i, lo0, hi0) in &s0 {
+        for &(j, lo1, hi1) in &s1 {
+            let ok = (0..3)
+                .filter(|&k| k != a)
+                .all(|k| lo0[k].max(lo1[k]).max(f.lo[k]) < hi0[k].min(hi1[k]).min(f.hi[k]));
+            if ok {
+                out.push((i, j));
+            }
+        }
+    }
+    out
+}
+
+/// A Bézier box under construction: element, box, sparse rows.
+struct WorkBox {
+    element: u32,
+    lo: [i64; 3],
+    hi: [i64; 3],
+    rows: Vec<(u32, [f64; N_TRICUBIC])>,
+}
+
+/// One candidate slot: (canonical chart index, location ×3 units), Bézier box, slot index,
+/// frozen.
+type SlotRef = ((u8, [i64; 3]), u32, u8, bool);
+
+/// Whether slot index `i` (0..64) is a body slot (all three indices in {1, 2}).
+fn is_body(i: usize) -> bool {
+    [i % 4, (i / 4) % 4, i / 16]
+        .iter()
+        .all(|&c| c == 1 || c == 2)
+}
+
+/// Extracts the T-spline: Step A rows per Bézier box, Step B zone, Step C reconciliation
+/// (module docs), then the rational Bézier form of every element.
+///
+/// `control[i]` and `weights[i]` belong to topology node i (see [`node_sources`]).
+/// Deterministic for any thread count (parallel maps only; the reconciliation is a
+/// sequential pass in a fixed order).
+///
+/// Errors: wrong counts, non-positive weights or non-finite points
+/// ([`TSplineError::Bezier`]), and internal invariants ([`TSplineError::Row`],
+/// [`TSplineError::NonConformingZone`]).
+pub fn extract(
+    topo: &TSplineTopology,
+    control: &[DVec3],
+    weights: &[f64],
+) -> Result<Extraction, TSplineError> {
+    if control.len() != topo.nodes.len() || weights.len() != topo.nodes.len() {
+        return Err(TSplineError::ControlCount {
+            nodes: topo.nodes.len(),
+            control: control.len(),
+            weights: weights.len(),
+        });
+    }
+    let els = topo.placement.elements();
+    let n = topo.placement.side();
+    let views = Views::new(&topo.placement);
+    let zone = zone_elements(topo, &views);
+    let zboxes = zone_boxes(topo, &zone);
+    let n_step_a_boxes: usize = topo.bezier.iter().map(Vec::len).sum();
+    // Step A (and the conforming split of the zone), parallel over T-mesh elements.
+    let per_elem = crate::par::map_range(els.len(), |e| -> Result<Vec<WorkBox>, TSplineError> {
+        let boxes: Vec<([i64; 3], [i64; 3])> = if zone[e] {
+            zboxes[e].clone()
+        } else {
+            topo.bezier[e].iter().map(|b| (b.lo, b.hi)).collect()
+        };
+        boxes
+            .into_iter()
+            .map(|(lo, hi)| {
+                Ok(WorkBox {
+                    element: e as u32,
+                    lo,
+                    hi,
+                    rows: box_rows(topo, e, lo, hi)?,
+                })
+            })
+            .collect()
+    });
+    let mut boxes: Vec<WorkBox> = Vec::new();
+    let mut first = Vec::with_capacity(els.len() + 1);
+    for list in per_elem {
+        first.push(boxes.len());
+        boxes.extend(list?);
+    }
+    first.push(boxes.len());
+    let mut stats = ExtractionStats {
+        n_bezier: boxes.len(),
+        n_step_a_boxes,
+        n_zone_elements: zone.iter().filter(|&&z| z).count(),
+        n_reconciled: boxes.iter().filter(|b| zone[b.element as usize]).count(),
+        ..ExtractionStats::default()
+    };
+    reconcile(topo, &views, &zone, n, &mut boxes, &mut stats)?;
+    // Rational Bézier form, parallel over Bézier elements.
+    let built = crate::par::map_range(boxes.len(), |i| {
+        let b = &boxes[i];
+        let mut op = Vec::with_capacity(b.rows.len() * N_TRICUBIC);
+        let mut w = Vec::with_capacity(b.rows.len());
+        let mut c = Vec::with_capacity(b.rows.len());
+        for (a, row) in &b.rows {
+            op.extend_from_slice(row);
+            w.push(weights[*a as usize]);
+            c.push(control[*a as usize]);
+        }
+        RationalBezier::from_extraction(&op, &w, &c)
+            .map(|bez| (op, bez))
+            .map_err(|source| TSplineError::Bezier {
+                bezier: i,
+                element: b.element as usize,
+                source,
+            })
+    });
+    let mut elements = Vec::with_capacity(boxes.len());
+    for (b, r) in boxes.into_iter().zip(built) {
+        let (operator, bezier) = r?;
+        elements.push(BezierElement {
+            element: b.element,
+            chart: els[b.element as usize].chart,
+            lo: b.lo,
+            hi: b.hi,
+            functions: b.rows.iter().map(|r| r.0).collect(),
+            operator,
+            reconciled: zone[b.element as usize],
+            bezier,
+        });
+    }
+    Ok(Extraction {
+        elements,
+        first,
+        zone,
+        stats,
+    })
+}
+
+/// Step C: averages the columns of shared non-body slots of the zone boxes; freezes slots on
+/// the closure of non-zone elements.
+fn reconcile(
+    topo: &TSplineTopology,
+    views: &Views,
+    zone: &[bool],
+    n: i64,
+    boxes: &mut [WorkBox],
+    stats: &mut ExtractionStats,
+) -> Result<(), TSplineError> {
+    let els = topo.placement.elements();
+    let zone_boxes: Vec<usize> = (0..boxes.len())
+        .filter(|&i| zone[boxes[i].element as usize])
+        .collect();
+    // Slot locations (×3 units, canonical chart) and the frozen flag, parallel per box.
+    let slots = crate::par::map(&zone_boxes, |&bi| {
+        let b = &boxes[bi];
+        let chart = els[b.element as usize].chart;
+        let view = views.of(chart);
+        let mut cand = Vec::new();
+        let mut out = Vec::new();
+        for j in (0..N_TRICUBIC).filter(|&j| !is_body(j)) {
+            let idx = [j % 4, (j / 4) % 4, j / 16];
+            let p: [i64; 3] =
+                std::array::from_fn(|k| 3 * b.lo[k] + idx[k] as i64 * (b.hi[k] - b.lo[k]));
+            let lo = p.map(|v| v.div_euclid(3));
+            let hi = p.map(|v| (v + 2).div_euclid(3));
+            view.index.box_candidates(lo, hi, &mut cand);
+            let frozen = cand.iter().any(|&c| {
+                let bb = view.index.get(c);
+                !zone[view.images[c as usize].elem as usize]
+                    && (0..3).all(|k| 3 * bb.lo[k] <= p[k] && p[k] <= 3 * bb.hi[k])
+            });
+            let (ch, q, _) = canonical(chart, p, 3 * n);
+            out.push(((ch.index() as u8, q), bi as u32, j as u8, frozen));
+        }
+        out
+    });
+    let mut all: Vec<SlotRef> = slots.into_iter().flatten().collect();
+    all.sort_unstable_by_key(|s| (s.0, s.1, s.2));
+    // Groups of candidates at one slot location.
+    let mut groups: Vec<(usize, usize)> = Vec::new();
+    let mut start = 0;
+    while start < all.len() {
+        let mut end = start + 1;
+        while end < all.len() && all[end].0 == all[start].0 {
+            end += 1;
+        }
+        if end - start >= 2 {
+            groups.push((start, end));
+        }
+        start = end;
+    }
+    let frozen = |g: &(usize, usize)| all[g.0..g.1].iter().any(|x| x.3);
+    // Every box of an averaged group gets a (zero) row for every function of the group first,
+    // in one merge per box, so that the averaging pass only overwrites entries.
+    let mut needed: Vec<Vec<u32>> = vec![Vec::new(); boxes.len()];
+    let mut union: Vec<u32> = Vec::new();
+    for g in groups.iter().filter(|g| !frozen(g)) {
+        union.clear();
+        for &(_, bi, _, _) in &all[g.0..g.1] {
+            union.extend(boxes[bi as usize].rows.iter().map(|r| r.0));
+        }
+        union.sort_unstable();
+        union.dedup();
+        for &(_, bi, _, _) in &all[g.0..g.1] {
+            needed[bi as usize].extend_from_slice(&union);
+        }
+    }
+    for (bi, mut need) in needed.into_iter().enumerate() {
+        if need.is_empty() {
+            continue;
+        }
+        need.sort_unstable();
+        need.dedup();
+        let rows = &mut boxes[bi].rows;
+        if need.len() == rows.len() {
+            continue;
+        }
+        let old = std::mem::take(rows);
+        let mut it = old.into_iter().peekable();
+        for a in need {
+            match it.peek() {
+                Some(r) if r.0 == a => rows.push(it.next().expect("invariant: peeked")),
+                _ => rows.push((a, [0.0; N_TRICUBIC])),
+            }
+        }
+        rows.extend(it);
+        rows.sort_unstable_by_key(|r| r.0);
+    }
+    let mut acc: Vec<(u32, f64)> = Vec::new();
+    let mut avg: Vec<(u32, f64)> = Vec::new();
+    for g in &groups {
+        let group = &all[g.0..g.1];
+        let is_frozen = frozen(g);
+        acc.clear();
+        for &(_, bi, j, _) in group {
+            for (a, row) in &boxes[bi as usize].rows {
+                acc.push((*a, row[j as usize]));
+            }
+        }
+        acc.sort_by_key(|x| x.0);
+        avg.clear();
+        for &(a, v) in &acc {
+            match avg.last_mut() {
+                Some(last) if last.0 == a => last.1 += v,
+                _ => avg.push((a, v)),
+            }
+        }
+        let k = group.len() as f64;
+        for x in &mut avg {
+            x.1 /= k;
+        }
+        let mut jump = 0.0f64;
+        for &(_, bi, j, _) in group {
+            let rows = &boxes[bi as usize].rows;
+            for &(a, v) in &avg {
+                let own = rows
+                    .binary_search_by_key(&a, |r| r.0)
+                    .map_or(0.0, |p| rows[p].1[j as usize]);
+                jump = jump.max((own - v).abs());
+            }
+        }
+        if is_frozen {
+            stats.n_frozen_slots += 1;
+            stats.max_frozen_jump = stats.max_frozen_jump.max(jump);
+            continue;
+        }
+        stats.n_averaged_slots += 1;
+        stats.max_slot_jump = stats.max_slot_jump.max(jump);
+        for &(_, bi, j, _) in group {
+            let rows = &mut boxes[bi as usize].rows;
+            for &(a, v) in &avg {
+                // Rows merged in for other groups are zero at this slot in every box that has
+                // them (average 0); every function of this group's union is present.
+                match rows.binary_search_by_key(&a, |r| r.0) {
+                    Ok(p) => rows[p].1[j as usize] = v,
+                    Err(_) => debug_assert!(v == 0.0, "invariant: group rows merged in"),
+                }
+            }
+        }
+    }
+    check_zone_conforming(topo, boxes, zone)
+}
+
+/// Every face piece shared by two zone boxes of different T-mesh elements is a whole face of
+/// both boxes.
+fn check_zone_conforming(
+    topo: &TSplineTopology,
+    boxes: &[WorkBox],
+    zone: &[bool],
+) -> Result<(), TSplineError> {
+    let mut by_elem: Vec<Vec<usize>> = vec![Vec::new(); zone.len()];
+    for (i, b) in boxes.iter().enumerate() {
+        by_elem[b.element as usize].push(i);
+    }
+    for f in &topo.faces {
+        let [a, b] = f.elements.map(|e| e as usize);
+        if !(zone[a] && zone[b]) {
+            continue;
+        }
+        for p in face_pairs(f, &by_elem[a], &by_elem[b], |i| (boxes[i].lo, boxes[i].hi)) {
+            let (ba, bb) = (&boxes[p.0], &boxes[p.1]);
+            let (blo, bhi) = f.xform.apply_box(bb.lo, bb.hi);
+            let whole = (0..3)
+                .filter(|&k| k != f.axis as usize)
+                .all(|k| ba.lo[k] == blo[k] && ba.hi[k] == bhi[k]);
+            if !whole {
+                return Err(TSplineError::NonConformingZone { a: p.0, b: p.1 });
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Pairs of boxes (of the two elements of T-mesh face `f`) sharing a piece of it, with the
+/// piece in `f.elements[0]`'s frame.
+fn face_pairs(
+    f: &super::ien::InteriorFace,
+    side0: &[usize],
+    side1: &[usize],
+    bx: impl Fn(usize) -> ([i64; 3], [i64; 3]),
+) -> Vec<(usize, usize, [i64; 3], [i64; 3])> {
+    let a = f.axis as usize;
+    let plane = f.lo[a];
+    let touching = |lo: [i64; 3], hi: [i64; 3]| {
+        (lo[a] == plane || hi[a] == plane)
+            && (0..3)
+                .filter(|&k| k != a)
+                .all(|k| lo[k] < f.hi[k] && f.lo[k] < hi[k])
+    };
+    let s0: Vec<(usize, [i64; 3], [i64; 3])> = side0
+        .iter()
+        .map(|&i| {
+            let (lo, hi) = bx(i);
+            (i, lo, hi)
+        })
+        .filter(|&(_, lo, hi)| touching(lo, hi))
+        .collect();
+    let s1: Vec<(usize, [i64; 3], [i64; 3])> = side1
+        .iter()
+        .map(|&i| {
+            let (lo, hi) = bx(i);
+            let (lo, hi) = f.xform.apply_box(lo, hi);
+            (i, lo, hi)
+        })
+        .filter(|&(_, lo, hi)| touching(lo, hi))
+        .collect();
+    let mut out = Vec::new();
+    for &(i, lo0, hi0) in &s0 {
+        for &(j, lo1, hi1) in &s1 {
+            let mut lo = [plane; 3];
+            let mut hi = [plane; 3];
+            let mut ok = true;
+            for k in (0..3).filter(|&k| k != a) {
+                lo[k] = lo0[k].max(lo1[k]).max(f.lo[k]);
+                hi[k] = hi0[k].min(hi1[k]).min(f.hi[k]);
+                ok &= lo[k] < hi[k];
+            }
+            if ok {
+                out.push((i, j, lo, hi));
+            }
+        }
+    }
+    out
+}
+
+/// Every face piece of positive area shared by two Bézier elements: inside one T-mesh element
+/// and across every interior T-mesh face (through its frame map). In parallel, deterministic
+/// order (T-mesh elements, then T-mesh faces).
+pub fn bezier_faces(topo: &TSplineTopology, ext: &Extraction) -> Vec<BezierFace> {
+    let inner = crate::par::map_range(ext.first.len() - 1, |e| {
+        let range = ext.first[e]..ext.first[e + 1];
+        let mut out = Vec::new();
+        for i in range.clone() {
+            for j in (i + 1)..range.end {
+                let (p, q) = (&ext.elements[i], &ext.elements[j]);
+                for a in 0..3 {
+                    let plane = if p.hi[a] == q.lo[a] {
+                        p.hi[a]
+                    } else if q.hi[a] == p.lo[a] {
+                        p.lo[a]
+                    } else {
+                        continue;
+                    };
+                    let mut lo = [plane; 3];
+                    let mut hi = [plane; 3];
+                    let mut ok = true;
+                    for k in (0..3).filter(|&k| k != a) {
+                        lo[k] = p.lo[k].max(q.lo[k]);
+                        hi[k] = p.hi[k].min(q.hi[k]);
+                        ok &= lo[k] < hi[k];
+                    }
+                    if ok {
+                        out.push(BezierFace {
+                            elements: [i as u32, j as u32],
+                            xform: Xform::IDENTITY,
+                            axis: a as u8,
+                            lo,
+                            hi,
+                        });
+                    }
+                }
+            }
+        }
+        out
+    });
+    let across = crate::par::map(&topo.faces, |f| {
+        let [a, b] = f.elements.map(|e| e as usize);
+        let s0: Vec<usize> = (ext.first[a]..ext.first[a + 1]).collect();
+        let s1: Vec<usize> = (ext.first[b]..ext.first[b + 1]).collect();
+        face_pairs(f, &s0, &s1, |i| (ext.elements[i].lo, ext.elements[i].hi))
+            .into_iter()
+            .map(|(i, j, lo, hi)| BezierFace {
+                elements: [i as u32, j as u32],
+                xform: f.xform,
+                axis: f.axis,
+                lo,
+                hi,
+            })
+            .collect::<Vec<_>>()
+    });
+    inner.into_iter().chain(across).flatten().collect()
+}
+
+/// Maps a floating-point parametric point through an exact frame map.
+pub fn apply_xform(xf: &Xform, p: [f64; 3]) -> [f64; 3] {
+    std::array::from_fn(|k| f64::from(xf.sign[k]) * p[xf.perm[k] as usize] + xf.t[k] as f64)
+}
+
+/// The 64 tricubic Bernstein values at s (re-exported convenience for diagnostics).
+pub fn bernstein64(s: DVec3) -> [f64; N_TRICUBIC] {
+    tricubic_basis(s)
+}
