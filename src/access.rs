@@ -52,6 +52,14 @@ bitflags! {
         /// Component `ControlPoint` (the optimised T-mesh node positions) and resource
         /// `quality_report`. // => T-spline stages, report
         const CONTROL_POINTS = 1 << 14;
+        /// Resource `tspline`: the T-spline topology and the node → control point map.
+        /// // => extract_bezier, outputs
+        const TSPLINE = 1 << 15;
+        /// Bézier element entities (`BezierCell`, `BezierOperator`, `BezierGeometry`) and
+        /// resource `extraction_stats`. // => certify_jacobians, outputs
+        const BEZIER = 1 << 16;
+        /// Component `BezierQuality` and resource `bezier_report`. // => outputs, report
+        const JACOBIANS = 1 << 17;
     }
 }
 
@@ -306,6 +314,16 @@ pub fn fingerprint(world: &World, res: &Resources, bit: Data) -> u64 {
             fingerprint_component::<c::PillowCopy>(world, &mut h);
             fingerprint_component::<c::PillowHex>(world, &mut h);
             fingerprint_component::<c::PillowedKind>(world, &mut h);
+        }
+        b if b == Data::TSPLINE => res.tspline.fingerprint(&mut h),
+        b if b == Data::BEZIER => {
+            fingerprint_component::<c::BezierCell>(world, &mut h);
+            fingerprint_component::<c::BezierOperator>(world, &mut h);
+            fingerprint_component::<c::BezierGeometry>(world, &mut h);
+        }
+        b if b == Data::JACOBIANS => {
+            fingerprint_component::<c::BezierQuality>(world, &mut h);
+            res.bezier_report.fingerprint(&mut h);
         }
         b if b == Data::PILLOW_POS => fingerprint_component::<c::PillowPos>(world, &mut h),
         b if b == Data::SMOOTH_POS => fingerprint_component::<c::SmoothPos>(world, &mut h),

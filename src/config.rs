@@ -55,6 +55,38 @@ pub struct Config {
     /// Worst-Jacobian optimisation (`optimize_quality`, §3.3 Eq. 4).
     #[serde(default = "OptimizeConfig::paper_defaults")]
     pub optimize: OptimizeConfig,
+    /// Bézier Jacobians and their certificate (`certify_jacobians`).
+    #[serde(default = "JacobiansConfig::paper_defaults")]
+    pub jacobians: JacobiansConfig,
+}
+
+/// Section `jacobians`: the det J > 0 certificate of every Bézier element.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct JacobiansConfig {
+    /// De Casteljau subdivision levels (halving all three directions) tried when the
+    /// Bernstein coefficients of an element's det J numerator are inconclusive. Default 2
+    /// (up to 1 + 8 + 64 boxes per element; each level costs 8× the previous one). Range 0–6.
+    pub certificate_depth: u32,
+}
+
+impl JacobiansConfig {
+    /// Defaults (see the field docs).
+    pub fn paper_defaults() -> Self {
+        JacobiansConfig {
+            certificate_depth: 2,
+        }
+    }
+
+    fn validate(&self) -> Result<(), ConfigError> {
+        check_range(
+            "jacobians.certificate_depth",
+            f64::from(self.certificate_depth),
+            0.0,
+            6.0,
+            "an integer in [0, 6]",
+        )
+    }
 }
 
 impl Config {
@@ -68,6 +100,7 @@ impl Config {
             pillow: PillowConfig::paper_defaults(),
             smooth: SmoothConfig::paper_defaults(),
             optimize: OptimizeConfig::paper_defaults(),
+            jacobians: JacobiansConfig::paper_defaults(),
         }
     }
 
@@ -79,7 +112,8 @@ impl Config {
         self.refine.validate()?;
         self.pillow.validate().map_err(quality_config)?;
         self.smooth.validate().map_err(quality_config)?;
-        self.optimize.validate().map_err(quality_config)
+        self.optimize.validate().map_err(quality_config)?;
+        self.jacobians.validate()
     }
 
     /// Sets `section.key` to `value` (parsed as JSON, or taken as a string when it does not

@@ -43,6 +43,14 @@ pub enum Error {
     /// payload; an unsavable surface map or unregistered component).
     #[error(transparent)]
     State(crate::state::StateError),
+    /// An output could not be assembled from the results.
+    #[error("cannot build {what}: {message}")]
+    Output {
+        /// The output file.
+        what: &'static str,
+        /// Why.
+        message: String,
+    },
     /// An output file could not be written.
     #[error("cannot write {path}: {source}")]
     Write {
@@ -64,6 +72,7 @@ impl Error {
             Error::Config(_) => 2,
             Error::Stage { .. }
             | Error::NotComputed { .. }
+            | Error::Output { .. }
             | Error::Write { .. }
             | Error::State(_) => 3,
         }
@@ -93,6 +102,9 @@ pub enum StageError {
     /// Pillowing, smoothing or optimisation (§3.3) failed.
     #[error(transparent)]
     Quality(#[from] crate::quality::QualityError),
+    /// The T-spline construction or extraction (§3.4, §4) failed.
+    #[error(transparent)]
+    Tspline(#[from] crate::tspline::TSplineError),
     /// A stage ran before the data it reads was computed (resource missing).
     #[error("stage input {what} is missing")]
     Missing {

@@ -281,6 +281,10 @@ fn finish(engine: &Engine, out: &Outputs<'_>) -> anyhow::Result<()> {
         let grid = tsolid::io::tmesh::tmesh_grid(engine.world());
         outputs.push((out.dir.join("tmesh.vtu"), grid.to_xml().into_bytes()));
     }
+    if let Some((vtu, iga)) = tsolid::io::spline_outputs(engine)? {
+        outputs.push((out.dir.join("bezier.vtu"), vtu.into_bytes()));
+        outputs.push((out.dir.join("tspline.iga"), iga.into_bytes()));
+    }
     outputs.push((out.dir.join("report.json"), text.into_bytes()));
     if let Some(path) = out.save_state {
         let mut bytes = Vec::new();

@@ -54,6 +54,12 @@ stage_ids! {
     Smooth => "smooth",
     /// Worst-scaled-Jacobian optimisation of every node with virtual hexes (§3.3, Eq. 4).
     OptimizeQuality => "optimize_quality",
+    /// The solid T-spline topology: node kinds, knot inference, IENs, Bézier boxes (§3.4, §4.1).
+    BuildTspline => "build_tspline",
+    /// Gap-free Bézier extraction: operators and rational Bézier elements (§4.2, Eq. 7–9).
+    ExtractBezier => "extract_bezier",
+    /// Gauss-point scaled Jacobians and the positivity certificate of every Bézier element.
+    CertifyJacobians => "certify_jacobians",
 }
 
 impl StageId {

@@ -49,14 +49,15 @@ use crate::resources::{
     Corners, CubeEdgePaths, CubeSurfaceMap, OctreeIndex, OctreeReport, PatchMap, Patches,
     Resources, SurfaceStats,
 };
-use crate::resources::{QualityMesh, QualityStats};
+use crate::resources::{BezierReport, QualityMesh, QualityStats, TSplineModel};
+use crate::tspline::ExtractionStats;
 use crate::stage::{Diagnostic, StageId};
 use codec::CodecError;
 
 /// The first 8 bytes of every state file.
 pub const MAGIC: [u8; 8] = *b"TSOLIDST";
 /// The payload layout version this build reads and writes.
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
 /// Header size in bytes.
 pub const HEADER_LEN: usize = 40;
 
@@ -310,6 +311,9 @@ struct ResourcesRef<'a> {
     quality_mesh: &'a Option<QualityMesh>,
     smooth_report: &'a Option<SmoothReport>,
     quality_report: &'a Option<QualityStats>,
+    tspline: &'a Option<TSplineModel>,
+    extraction_stats: &'a Option<ExtractionStats>,
+    bezier_report: &'a Option<BezierReport>,
 }
 
 /// The resources as read.
@@ -327,6 +331,9 @@ struct ResourcesOwned {
     quality_mesh: Option<QualityMesh>,
     smooth_report: Option<SmoothReport>,
     quality_report: Option<QualityStats>,
+    tspline: Option<TSplineModel>,
+    extraction_stats: Option<ExtractionStats>,
+    bezier_report: Option<BezierReport>,
 }
 
 fn resources_ref(res: &Resources) -> Result<ResourcesRef<'_>, StateError> {
@@ -343,6 +350,9 @@ fn resources_ref(res: &Resources) -> Result<ResourcesRef<'_>, StateError> {
         quality_mesh,
         smooth_report,
         quality_report,
+        tspline,
+        extraction_stats,
+        bezier_report,
     } = res;
     let surface_map = match (surface_map, patch_map) {
         (None, _) => SurfaceMapKind::Absent,
@@ -370,6 +380,9 @@ fn resources_ref(res: &Resources) -> Result<ResourcesRef<'_>, StateError> {
         quality_mesh,
         smooth_report,
         quality_report,
+        tspline,
+        extraction_stats,
+        bezier_report,
     })
 }
 
@@ -394,6 +407,9 @@ fn resources_from(owned: ResourcesOwned) -> Result<Resources, StateError> {
         mut quality_mesh,
         smooth_report,
         quality_report,
+        tspline,
+        extraction_stats,
+        bezier_report,
     } = owned;
     if let Some(qm) = quality_mesh.as_mut() {
         qm.rebuild_topology().map_err(|e| StateError::Malformed {
@@ -427,6 +443,9 @@ fn resources_from(owned: ResourcesOwned) -> Result<Resources, StateError> {
         quality_mesh,
         smooth_report,
         quality_report,
+        tspline,
+        extraction_stats,
+        bezier_report,
     })
 }
 

@@ -4,6 +4,9 @@
 //! stage file starts with a `//!` header naming the paper section, what it reads and writes,
 //! the invariants it establishes and its cost.
 
+pub mod build_tspline;
+pub mod certify_jacobians;
+pub mod extract_bezier;
 pub mod map_patches;
 pub mod measure_error;
 pub mod optimize_quality;
@@ -33,6 +36,9 @@ pub static STAGES: &[StageDesc] = &[
     pillow::DESC,
     smooth::DESC,
     optimize_quality::DESC,
+    build_tspline::DESC,
+    extract_bezier::DESC,
+    certify_jacobians::DESC,
 ];
 
 /// The descriptor of `stage`.

@@ -14,15 +14,20 @@
 //! ([`PillowHex`]) and, on every node, [`PillowedKind`] and one position column per stage:
 //! [`PillowPos`], [`SmoothPos`], [`ControlPoint`].
 //!
+//! Bézier elements ([`bezier`]): [`BezierCell`], [`BezierOperator`], [`BezierGeometry`]
+//! (`extract_bezier`), [`BezierQuality`] (`certify_jacobians`).
+//!
 //! Integer parametric coordinates are in units of 2^-[`MAX_LEVEL`] of the unit cube, so they
 //! are exact for every octree level.
 
+pub mod bezier;
 pub mod edge;
 pub mod element;
 pub mod face;
 pub mod node;
 pub mod pillow;
 
+pub use bezier::{BezierCell, BezierGeometry, BezierOperator, BezierQuality};
 pub use edge::{EdgeCell, EdgeNodes, KnotInterval};
 pub use element::{ElementHanging, ElementNodes, OctreeCell};
 pub use face::{BoundaryFace, FaceCell, FaceElements, FaceHanging, FaceNodes};
@@ -60,6 +65,10 @@ macro_rules! for_each_component {
             PillowPos,
             SmoothPos,
             ControlPoint,
+            BezierCell,
+            BezierOperator,
+            BezierGeometry,
+            BezierQuality,
         }
     };
 }

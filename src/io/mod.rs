@@ -16,6 +16,8 @@ mod off;
 mod ply;
 mod stl;
 mod text;
+pub mod spline;
+pub use spline::spline_outputs;
 pub mod tmesh;
 pub mod vtu;
 

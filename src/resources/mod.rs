@@ -13,10 +13,12 @@ pub use patch_map::{
 mod octree_index;
 mod quality_mesh;
 mod radial_map;
+mod tspline_model;
 
 pub use octree_index::{NodesByKind, OctreeIndex, OctreeReport, RefinementSummary};
 pub use quality_mesh::{is_constrained, PillowSummary, QualityMesh, QualityStats};
 pub use radial_map::{RadialMap, RadialShape};
+pub use tspline_model::{BezierReport, TSplineModel};
 pub use surface_map::{CubeSurfaceMap, SurfaceSample};
 pub use surface_stats::SurfaceStats;
 
@@ -52,6 +54,12 @@ pub struct Resources {
     /// [`crate::Data::CONTROL_POINTS`]: pillow, smoothing and optimisation statistics,
     /// written by `optimize_quality`.
     pub quality_report: Option<QualityStats>,
+    /// [`crate::Data::TSPLINE`]: the T-spline topology, written by `build_tspline`.
+    pub tspline: Option<TSplineModel>,
+    /// [`crate::Data::BEZIER`]: extraction figures, written by `extract_bezier`.
+    pub extraction_stats: Option<crate::tspline::ExtractionStats>,
+    /// [`crate::Data::JACOBIANS`]: Bézier Jacobian statistics, written by `certify_jacobians`.
+    pub bezier_report: Option<BezierReport>,
 }
 
 impl Resources {
@@ -70,6 +78,9 @@ impl Resources {
             quality_mesh: None,
             smooth_report: None,
             quality_report: None,
+            tspline: None,
+            extraction_stats: None,
+            bezier_report: None,
         }
     }
 }

@@ -1,0 +1,82 @@
+//! The T-spline outputs of a finished run: `bezier.vtu` (formats.md §1–§3) and `tspline.iga`
+//! (formats.md §6), in the extraction order of the Bézier elements.
+
+use glam::DVec3;
+
+use super::iga::{write_iga, IgaElement, IgaVolume};
+use crate::bezier::vtk::{bezier_grid, BezierCellData, VtkError};
+use crate::bezier::{CertificateClass, RationalBezier};
+use crate::components::{BezierCell, BezierGeometry, BezierOperator, BezierQuality, ControlPoint};
+use crate::engine::Engine;
+use crate::error::Error;
+
+fn class_of(code: i32) -> CertificateClass {
+    match code {
+        0 => CertificateClass::CertifiedPositive,
+        2 => CertificateClass::ProvenInverted,
+        _ => CertificateClass::NotCertified,
+    }
+}
+
+/// `(bezier.vtu, tspline.iga)` contents once `certify_jacobians` ran, `None` before.
+pub fn spline_outputs(engine: &Engine) -> Result<Option<(String, String)>, Error> {
+    let res = engine.resources();
+    let (Some(model), Some(qm), Some(_)) = (&res.tspline, &res.quality_mesh, &res.bezier_report)
+    else {
+        return Ok(None);
+    };
+    let world = engine.world();
+    let mut cells: Vec<(BezierCell, BezierOperator, BezierGeometry, BezierQuality)> = world
+        .query::<(&BezierCell, &BezierOperator, &BezierGeometry, &BezierQuality)>()
+        .iter()
+        .map(|(c, o, g, q)| (*c, o.clone(), g.clone(), *q))
+        .collect();
+    cells.sort_unstable_by_key(|c| c.0.order);
+    let elements: Vec<RationalBezier> = cells
+        .iter()
+        .map(|(_, _, g, _)| RationalBezier {
+            degrees: [3, 3, 3],
+            weights: g.weights.clone(),
+            weighted_points: g.weighted_points.clone(),
+        })
+        .collect();
+    let data: Vec<BezierCellData> = cells
+        .iter()
+        .map(|(c, _, _, q)| BezierCellData {
+            scaled_jacobian_min: q.gauss_min,
+            certificate: class_of(q.certificate),
+            parent_element: c.element as i32,
+            irregular_zone: c.reconciled,
+        })
+        .collect();
+    let grid = bezier_grid(&elements, &data).map_err(|e: VtkError| Error::Output {
+        what: "bezier.vtu",
+        message: e.to_string(),
+    })?;
+    let mut nodes: Vec<DVec3> = Vec::with_capacity(model.control_index.len());
+    for &i in &model.control_index {
+        let p = qm
+            .nodes
+            .get(i as usize)
+            .and_then(|&e| world.get::<&ControlPoint>(e).ok().map(|c| c.0))
+            .ok_or(Error::Output {
+                what: "tspline.iga",
+                message: format!("control point of node {i} missing"),
+            })?;
+        nodes.push(p);
+    }
+    let volume = IgaVolume {
+        weights: vec![1.0; nodes.len()],
+        nodes,
+        elements: cells
+            .iter()
+            .map(|(_, o, _, _)| IgaElement {
+                degrees: [3, 3, 3],
+                nodes: o.functions.iter().map(|&f| f as usize).collect(),
+                operator: o.operator.clone(),
+            })
+            .collect(),
+        sets: Vec::new(),
+    };
+    Ok(Some((grid.to_xml(), write_iga(&volume))))
+}

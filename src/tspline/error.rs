@@ -1,0 +1,111 @@
+//! Errors of the T-spline topology kernels.
+
+/// Why a placement or a topology could not be built.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum TSplineError {
+    /// Lmax above the supported maximum.
+    #[error("lmax {lmax} exceeds the supported maximum {max}")]
+    LmaxTooLarge {
+        /// Requested finest level.
+        lmax: u32,
+        /// Largest supported level.
+        max: u32,
+    },
+    /// Pillow thickness outside `1..=max` units.
+    #[error("pillow thickness {c_units} units is outside 1..={max}")]
+    PillowThickness {
+        /// Requested thickness in units of 2^-lmax.
+        c_units: i64,
+        /// Largest accepted value.
+        max: i64,
+    },
+    /// A leaf deeper than lmax or with an index outside its level's grid.
+    #[error("leaf {leaf} (level {level}, index {index:?}) lies outside the level-{lmax} octree")]
+    LeafOutOfRange {
+        /// Position in the input slice.
+        leaf: usize,
+        /// Its level.
+        level: u32,
+        /// Its cell index at that level.
+        index: [u32; 3],
+        /// The placement's finest level.
+        lmax: u32,
+    },
+    /// The leaves overlap.
+    #[error("leaves {a} and {b} overlap")]
+    Overlap {
+        /// First leaf index.
+        a: usize,
+        /// Second leaf index.
+        b: usize,
+    },
+    /// The leaves do not cover the cube.
+    #[error("leaves cover {covered} of {expected} unit cells of the cube")]
+    NotATiling {
+        /// Covered volume in units³.
+        covered: u128,
+        /// Cube volume in units³.
+        expected: u128,
+    },
+    /// Two touching leaves differ by more than one level (the strong 2:1 balance is violated).
+    #[error("leaves {a} (level {level_a}) and {b} (level {level_b}) touch but differ by more than one level")]
+    NotBalanced {
+        /// First leaf index.
+        a: usize,
+        /// Its level.
+        level_a: u32,
+        /// Second leaf index.
+        b: usize,
+        /// Its level.
+        level_b: u32,
+    },
+    /// A union-find class of fine cells of an element is not a box (the knot rectangles have a
+    /// re-entrant corner).
+    #[error("element {element}: a bezier cell class has {cells} fine cells but its bounding box has {bbox_cells}")]
+    NonBoxBezierCell {
+        /// Element index.
+        element: usize,
+        /// Fine cells in the class.
+        cells: usize,
+        /// Fine cells of its bounding box.
+        bbox_cells: usize,
+    },
+    /// `control` or `weights` do not have one entry per topology node.
+    #[error("{nodes} nodes but {control} control points and {weights} weights")]
+    ControlCount {
+        /// Number of topology nodes.
+        nodes: usize,
+        /// Number of control points given.
+        control: usize,
+        /// Number of weights given.
+        weights: usize,
+    },
+    /// A 1-D extraction row failed (a knot plane inside a Bézier box: an internal invariant).
+    #[error("element {element}: extraction row failed: {source}")]
+    Row {
+        /// T-mesh element index.
+        element: usize,
+        /// The 1-D failure.
+        source: crate::math::bspline::BsplineError,
+    },
+    /// The rational Bézier form of a Bézier element could not be built (bad weight or
+    /// non-finite control point).
+    #[error("bezier element {bezier} (T-mesh element {element}): {source}")]
+    Bezier {
+        /// Bézier element index.
+        bezier: usize,
+        /// T-mesh element index.
+        element: usize,
+        /// The failure.
+        source: crate::bezier::BezierError,
+    },
+    /// After the conforming split of the reconciled zone two zone Bézier elements still share
+    /// a face piece that is not a whole face of both (an internal invariant).
+    #[error("zone bezier elements {a} and {b} meet on a partial face")]
+    NonConformingZone {
+        /// First Bézier element.
+        a: usize,
+        /// Second Bézier element.
+        b: usize,
+    },
+}

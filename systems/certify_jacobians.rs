@@ -1,0 +1,119 @@
+//! Jacobians of the Bézier elements (paper Eq. 10–12, Table 1; formats.md §4).
+//!
+//! Reads: `BEZIER`, config `jacobians`. Writes: `JACOBIANS` (`BezierQuality` on every Bézier
+//! element, resource `bezier_report`). The scaled Jacobian at the 8 Gauss points (the number
+//! Table 1 reports), and beyond the paper a certificate that det J > 0 on the whole element
+//! from the Bernstein coefficients of the numerator of det J (degree 11 per direction), with
+//! de Casteljau subdivision up to `jacobians.certificate_depth` levels when inconclusive:
+//! certified positive, not certified, or proven inverted. Elements with a zero-weight face
+//! (the boundary convention, theory §2.4) have the common factor cancelled first.
+//! Cost: O(elements · 12³ coefficients · boxes), parallel per element (≈ 95% of it in the
+//! certificate).
+
+use hecs::Entity;
+
+use crate::access::Data;
+use crate::bezier::jacobian::{certify, gauss_scaled_jacobians};
+use crate::bezier::{CertificateClass, RationalBezier};
+use crate::components::{BezierCell, BezierGeometry, BezierQuality};
+use crate::config::Config;
+use crate::error::StageError;
+use crate::par;
+use crate::resources::BezierReport;
+use crate::stage::{Ctx, Diagnostic, StageDesc, StageId, StageKind, StageReport};
+
+/// Descriptor.
+pub const DESC: StageDesc = StageDesc {
+    id: StageId::CertifyJacobians,
+    kind: StageKind::Numeric,
+    reads: Data::BEZIER,
+    writes: Data::JACOBIANS,
+    summary: "Gauss-point scaled Jacobians and the det J > 0 certificate per Bézier element",
+    config_changed: |a: &Config, b: &Config| a.jacobians != b.jacobians,
+    run,
+};
+
+fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
+    let depth = ctx.config.jacobians.certificate_depth;
+    let mut cells: Vec<(u32, Entity, bool, RationalBezier)> = ctx
+        .world
+        .query::<(Entity, &BezierCell, &BezierGeometry)>()
+        .iter()
+        .map(|(e, c, g)| {
+            (
+                c.order,
+                e,
+                c.reconciled,
+                RationalBezier {
+                    degrees: [3, 3, 3],
+                    weights: g.weights.clone(),
+                    weighted_points: g.weighted_points.clone(),
+                },
+            )
+        })
+        .collect();
+    cells.sort_unstable_by_key(|c| c.0);
+    let results = par::map(&cells, |(_, _, _, b)| {
+        let (element, _) = b
+            .cancel_zero_faces()
+            .unwrap_or_else(|_| (b.clone(), [[false; 2]; 3]));
+        let gauss = gauss_scaled_jacobians(&element)
+            .into_iter()
+            .fold(f64::INFINITY, f64::min);
+        (gauss, certify(&element, depth).class)
+    });
+    let mut report = BezierReport {
+        elements: cells.len(),
+        worst: f64::INFINITY,
+        best: f64::NEG_INFINITY,
+        negative: 0,
+        deciles: [0; 10],
+        certified_positive: 0,
+        not_certified: 0,
+        proven_inverted: 0,
+        irregular_zone: cells.iter().filter(|c| c.2).count(),
+        extraction: ctx.res.extraction_stats.unwrap_or_default(),
+    };
+    for (cell, &(gauss, class)) in cells.iter().zip(&results) {
+        report.worst = report.worst.min(gauss);
+        report.best = report.best.max(gauss);
+        if gauss < 0.0 || gauss.is_nan() {
+            report.negative += 1;
+        } else {
+            report.deciles[((gauss * 10.0) as usize).min(9)] += 1;
+        }
+        match class {
+            CertificateClass::CertifiedPositive => report.certified_positive += 1,
+            CertificateClass::NotCertified => report.not_certified += 1,
+            CertificateClass::ProvenInverted => report.proven_inverted += 1,
+        }
+        ctx.world
+            .insert_one(
+                cell.1,
+                BezierQuality {
+                    gauss_min: gauss,
+                    certificate: class.code(),
+                },
+            )
+            .map_err(|_| StageError::Missing {
+                what: "Bézier entity",
+            })?;
+    }
+    let mut diagnostics = Vec::new();
+    if report.proven_inverted > 0 || report.negative > 0 {
+        diagnostics.push(Diagnostic::new(
+            "bezier_inverted",
+            format!(
+                "{} of {} Bézier elements are proven inverted and {} have a negative \
+                 Gauss-point scaled Jacobian (worst {:.3e})",
+                report.proven_inverted, report.elements, report.negative, report.worst
+            ),
+        ));
+    }
+    let n = cells.len() as u64;
+    ctx.res.bezier_report = Some(report);
+    Ok(StageReport {
+        n_items: n,
+        diagnostics,
+    })
+}
