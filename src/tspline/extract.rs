@@ -598,32 +598,48 @@ fn reconcile(
         start = end;
     }
     let frozen = |g: &(usize, usize)| all[g.0..g.1].iter().any(|x| x.3);
+    // Dense scratch indexed by function id: running sums, and the epoch (group number + 1) in
+    // which each function was last touched.
+    let n_fun = topo.nodes.len();
+    let mut sum = vec![0.0f64; n_fun];
+    let mut seen = vec![0usize; n_fun];
+    let mut count = vec![0usize; n_fun];
+    let mut touched: Vec<u32> = Vec::new();
     // Every box of an averaged group gets a (zero) row for every function of the group first,
     // in one merge per box, so that the averaging pass only overwrites entries.
     let mut needed: Vec<Vec<u32>> = vec![Vec::new(); boxes.len()];
-    let mut union: Vec<u32> = Vec::new();
-    for g in groups.iter().filter(|g| !frozen(g)) {
-        union.clear();
-        for &(_, bi, _, _) in &all[g.0..g.1] {
-            union.extend(boxes[bi as usize].rows.iter().map(|r| r.0));
+    for (gi, g) in groups.iter().enumerate() {
+        if frozen(g) {
+            continue;
         }
-        union.sort_unstable();
-        union.dedup();
+        touched.clear();
         for &(_, bi, _, _) in &all[g.0..g.1] {
-            needed[bi as usize].extend_from_slice(&union);
+            for r in &boxes[bi as usize].rows {
+                if seen[r.0 as usize] != gi + 1 {
+                    seen[r.0 as usize] = gi + 1;
+                    touched.push(r.0);
+                }
+            }
+        }
+        for &(_, bi, _, _) in &all[g.0..g.1] {
+            if boxes[bi as usize].rows.len() < touched.len() {
+                needed[bi as usize].extend_from_slice(&touched);
+            }
         }
     }
     for (bi, mut need) in needed.into_iter().enumerate() {
         if need.is_empty() {
             continue;
         }
+        let rows = &mut boxes[bi].rows;
+        need.extend(rows.iter().map(|r| r.0));
         need.sort_unstable();
         need.dedup();
-        let rows = &mut boxes[bi].rows;
         if need.len() == rows.len() {
             continue;
         }
         let old = std::mem::take(rows);
+        rows.reserve(need.len());
         let mut it = old.into_iter().peekable();
         for a in need {
             match it.peek() {
@@ -631,40 +647,40 @@ fn reconcile(
                 _ => rows.push((a, [0.0; N_TRICUBIC])),
             }
         }
-        rows.extend(it);
-        rows.sort_unstable_by_key(|r| r.0);
     }
-    let mut acc: Vec<(u32, f64)> = Vec::new();
-    let mut avg: Vec<(u32, f64)> = Vec::new();
-    for g in &groups {
+    seen.iter_mut().for_each(|x| *x = 0);
+    for (gi, g) in groups.iter().enumerate() {
         let group = &all[g.0..g.1];
         let is_frozen = frozen(g);
-        acc.clear();
+        touched.clear();
         for &(_, bi, j, _) in group {
             for (a, row) in &boxes[bi as usize].rows {
-                acc.push((*a, row[j as usize]));
-            }
-        }
-        acc.sort_by_key(|x| x.0);
-        avg.clear();
-        for &(a, v) in &acc {
-            match avg.last_mut() {
-                Some(last) if last.0 == a => last.1 += v,
-                _ => avg.push((a, v)),
+                let a = *a as usize;
+                if seen[a] != gi + 1 {
+                    seen[a] = gi + 1;
+                    sum[a] = 0.0;
+                    count[a] = 0;
+                    touched.push(a as u32);
+                }
+                sum[a] += row[j as usize];
+                count[a] += 1;
             }
         }
         let k = group.len() as f64;
-        for x in &mut avg {
-            x.1 /= k;
+        for &a in &touched {
+            sum[a as usize] /= k;
         }
+        // Largest |candidate − average|; a function missing from a box counts as 0 there.
         let mut jump = 0.0f64;
         for &(_, bi, j, _) in group {
             let rows = &boxes[bi as usize].rows;
-            for &(a, v) in &avg {
-                let own = rows
-                    .binary_search_by_key(&a, |r| r.0)
-                    .map_or(0.0, |p| rows[p].1[j as usize]);
-                jump = jump.max((own - v).abs());
+            for (a, row) in rows {
+                jump = jump.max((row[j as usize] - sum[*a as usize]).abs());
+            }
+        }
+        for &a in &touched {
+            if count[a as usize] < group.len() {
+                jump = jump.max(sum[a as usize].abs());
             }
         }
         if is_frozen {
@@ -675,14 +691,14 @@ fn reconcile(
         stats.n_averaged_slots += 1;
         stats.max_slot_jump = stats.max_slot_jump.max(jump);
         for &(_, bi, j, _) in group {
-            let rows = &mut boxes[bi as usize].rows;
-            for &(a, v) in &avg {
-                // Rows merged in for other groups are zero at this slot in every box that has
-                // them (average 0); every function of this group's union is present.
-                match rows.binary_search_by_key(&a, |r| r.0) {
-                    Ok(p) => rows[p].1[j as usize] = v,
-                    Err(_) => debug_assert!(v == 0.0, "invariant: group rows merged in"),
-                }
+            // Every function of the group is a row of every member (merged above); rows merged
+            // in for other groups are zero here in every box (average 0).
+            for (a, row) in &mut boxes[bi as usize].rows {
+                row[j as usize] = if seen[*a as usize] == gi + 1 {
+                    sum[*a as usize]
+                } else {
+                    0.0
+                };
             }
         }
     }
