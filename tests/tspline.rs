@@ -988,7 +988,7 @@ fn identity_like_geometry_is_certified_positive_outside_the_zone() {
 
 #[test]
 fn node_sources_point_at_octree_nodes() {
-    let t = build(3, &toward(1, 3, |lo, _| lo[0] == 0.0 && lo[1] == 0.0), 2);
+    let t = build(2, &toward(1, 2, |lo, _| lo[0] == 0.0 && lo[1] == 0.0), 2);
     let n = t.placement.side();
     let src = node_sources(&t);
     let octree: BTreeSet<[u32; 3]> = src
@@ -1025,7 +1025,7 @@ fn node_sources_point_at_octree_nodes() {
 
 #[test]
 fn extraction_is_deterministic_across_thread_counts() {
-    let t = build(3, &toward(1, 3, |lo, _| lo[2] == 0.0), 1);
+    let t = build(3, &toward(2, 3, |lo, _| lo[2] == 0.0 && lo[0] == 0.0), 1);
     let (c, w) = controls(&t, true, 9);
     let hash = |threads: usize| {
         let pool = tsolid::par::thread_pool(threads).expect("pool");
