@@ -55,9 +55,32 @@ pub struct Config {
     /// Worst-Jacobian optimisation (`optimize_quality`, §3.3 Eq. 4).
     #[serde(default = "OptimizeConfig::paper_defaults")]
     pub optimize: OptimizeConfig,
+    /// The T-spline stages (`build_tspline`, `extract_bezier`, `certify_jacobians`).
+    #[serde(default = "SplineConfig::paper_defaults")]
+    pub spline: SplineConfig,
     /// Bézier Jacobians and their certificate (`certify_jacobians`).
     #[serde(default = "JacobiansConfig::paper_defaults")]
     pub jacobians: JacobiansConfig,
+}
+
+/// Section `spline`: whether the T-spline stages run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SplineConfig {
+    /// Run the T-spline construction and Bézier extraction (`--set spline.enabled=true`).
+    /// Default `false` while they are experimental: on the bundled bunny they take more than
+    /// 15 minutes, the gap-free reconciliation leaves inverted Bézier elements in the
+    /// irregular zone, and `tspline.iga` grows to gigabytes (see README "Status"). When
+    /// `false` the three stages run, record a `spline_disabled` diagnostic and clear their
+    /// data.
+    pub enabled: bool,
+}
+
+impl SplineConfig {
+    /// Defaults (see the field docs).
+    pub fn paper_defaults() -> Self {
+        SplineConfig { enabled: false }
+    }
 }
 
 /// Section `jacobians`: the det J > 0 certificate of every Bézier element.
@@ -100,6 +123,7 @@ impl Config {
             pillow: PillowConfig::paper_defaults(),
             smooth: SmoothConfig::paper_defaults(),
             optimize: OptimizeConfig::paper_defaults(),
+            spline: SplineConfig::paper_defaults(),
             jacobians: JacobiansConfig::paper_defaults(),
         }
     }

@@ -281,9 +281,13 @@ fn finish(engine: &Engine, out: &Outputs<'_>) -> anyhow::Result<()> {
         let grid = tsolid::io::tmesh::tmesh_grid(engine.world());
         outputs.push((out.dir.join("tmesh.vtu"), grid.to_xml().into_bytes()));
     }
-    if let Some((vtu, iga)) = tsolid::io::spline_outputs(engine)? {
-        outputs.push((out.dir.join("bezier.vtu"), vtu.into_bytes()));
-        outputs.push((out.dir.join("tspline.iga"), iga.into_bytes()));
+    let mut skipped: Vec<String> = Vec::new();
+    if let Some(spline) = tsolid::io::spline_outputs(engine)? {
+        match spline.bezier_vtu {
+            Ok(vtu) => outputs.push((out.dir.join("bezier.vtu"), vtu.into_bytes())),
+            Err(why) => skipped.push(format!("bezier.vtu not written: {why}")),
+        }
+        outputs.push((out.dir.join("tspline.iga"), spline.iga.into_bytes()));
     }
     outputs.push((out.dir.join("report.json"), text.into_bytes()));
     if let Some(path) = out.save_state {
@@ -296,6 +300,9 @@ fn finish(engine: &Engine, out: &Outputs<'_>) -> anyhow::Result<()> {
             path: path.clone(),
             source,
         })?;
+    }
+    for why in &skipped {
+        eprintln!("warning: {why}");
     }
     if !out.quiet {
         for (stage, d) in engine.diagnostics() {

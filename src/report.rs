@@ -63,6 +63,18 @@ pub fn build(engine: &Engine, input: &InputInfo) -> Value {
             serde_json::to_value(&map.report).unwrap_or(Value::Null),
         );
     }
+    if let Some(model) = &res.tspline {
+        root.insert(
+            "tspline".into(),
+            serde_json::to_value(&model.summary).unwrap_or(Value::Null),
+        );
+    }
+    if let Some(bezier) = &res.bezier_report {
+        root.insert(
+            "bezier".into(),
+            serde_json::to_value(bezier).unwrap_or(Value::Null),
+        );
+    }
     if let Some(quality) = &res.quality_report {
         root.insert(
             "quality".into(),

@@ -27,7 +27,7 @@ pub const DESC: StageDesc = StageDesc {
     reads: Data::TMESH.union(Data::PILLOW),
     writes: Data::TSPLINE,
     summary: "T-spline topology: node kinds, knot intervals, IENs, Bézier boxes",
-    config_changed: |_: &Config, _: &Config| false,
+    config_changed: |a: &Config, b: &Config| a.spline != b.spline,
     run,
 };
 
@@ -36,6 +36,10 @@ fn missing(what: &'static str) -> StageError {
 }
 
 fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
+    if !ctx.config.spline.enabled {
+        ctx.res.tspline = None;
+        return Ok(super::spline_disabled());
+    }
     let index = ctx
         .res
         .octree_index

@@ -29,11 +29,17 @@ pub const DESC: StageDesc = StageDesc {
     reads: Data::BEZIER,
     writes: Data::JACOBIANS,
     summary: "Gauss-point scaled Jacobians and the det J > 0 certificate per Bézier element",
-    config_changed: |a: &Config, b: &Config| a.jacobians != b.jacobians,
+    config_changed: |a: &Config, b: &Config| {
+        a.jacobians != b.jacobians || a.spline != b.spline
+    },
     run,
 };
 
 fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
+    if !ctx.config.spline.enabled {
+        ctx.res.bezier_report = None;
+        return Ok(super::spline_disabled());
+    }
     let depth = ctx.config.jacobians.certificate_depth;
     let mut cells: Vec<(u32, Entity, bool, RationalBezier)> = ctx
         .world

@@ -28,21 +28,31 @@ pub const DESC: StageDesc = StageDesc {
     // A re-run replaces the Bézier entities, so it also clears their `BezierQuality`.
     writes: Data::BEZIER.union(Data::JACOBIANS),
     summary: "gap-free Bézier extraction: operators, rational Bézier points and weights",
-    config_changed: |_: &Config, _: &Config| false,
+    config_changed: |a: &Config, b: &Config| a.spline != b.spline,
     run,
 };
+
+/// Drops the rows of functions that vanish identically on the element (every coefficient
+/// exactly 0: the element's IEN is that of its T-mesh element, a Bézier box may see fewer).
+fn nonzero_rows(functions: Vec<u32>, operator: Vec<f64>) -> BezierOperator {
+    let mut out = BezierOperator {
+        functions: Vec::with_capacity(functions.len()),
+        operator: Vec::with_capacity(operator.len()),
+    };
+    for (f, row) in functions.into_iter().zip(operator.chunks_exact(64)) {
+        if row.iter().any(|&v| v != 0.0) {
+            out.functions.push(f);
+            out.operator.extend_from_slice(row);
+        }
+    }
+    out
+}
 
 fn missing(what: &'static str) -> StageError {
     StageError::Missing { what }
 }
 
 fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
-    let model = ctx.res.tspline.as_ref().ok_or(missing("tspline"))?;
-    let qm = ctx
-        .res
-        .quality_mesh
-        .as_ref()
-        .ok_or(missing("quality_mesh"))?;
     let world = &mut *ctx.world;
     let old: Vec<Entity> = world
         .query::<(Entity, &BezierCell)>()
@@ -52,6 +62,17 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
     for e in old {
         world.despawn(e).map_err(|_| missing("Bézier entity"))?;
     }
+    if !ctx.config.spline.enabled {
+        ctx.res.extraction_stats = None;
+        ctx.res.bezier_report = None;
+        return Ok(super::spline_disabled());
+    }
+    let model = ctx.res.tspline.as_ref().ok_or(missing("tspline"))?;
+    let qm = ctx
+        .res
+        .quality_mesh
+        .as_ref()
+        .ok_or(missing("quality_mesh"))?;
     let control: Vec<DVec3> = model
         .control_index
         .iter()
@@ -75,10 +96,7 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
                 hi: b.hi,
                 reconciled: b.reconciled,
             },
-            BezierOperator {
-                functions: b.functions,
-                operator: b.operator,
-            },
+            nonzero_rows(b.functions, b.operator),
             BezierGeometry {
                 weights: b.bezier.weights,
                 weighted_points: b.bezier.weighted_points,

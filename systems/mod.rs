@@ -41,6 +41,17 @@ pub static STAGES: &[StageDesc] = &[
     certify_jacobians::DESC,
 ];
 
+/// The report of a T-spline stage while `spline.enabled` is false.
+pub(crate) fn spline_disabled() -> crate::stage::StageReport {
+    crate::stage::StageReport {
+        n_items: 0,
+        diagnostics: vec![crate::stage::Diagnostic::new(
+            "spline_disabled",
+            "the experimental T-spline stages are off (enable with --set spline.enabled=true)",
+        )],
+    }
+}
+
 /// The descriptor of `stage`.
 pub fn desc(stage: StageId) -> &'static StageDesc {
     &STAGES[stage.index()]

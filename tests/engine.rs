@@ -23,12 +23,15 @@ fn every_stage_writes_exactly_what_it_declares() {
     let mut engine = engine_for("paper/duck_319.obj");
     for desc in STAGES {
         let (changed, _) = common::run_checked(&mut engine, desc).expect("stage runs");
-        // `pillow` also declares the later position columns it clears on a re-run; on a
-        // first run they are still empty.
-        let first_run_writes = if desc.id == StageId::Pillow {
-            desc.writes - Data::SMOOTH_POS - Data::CONTROL_POINTS
-        } else {
-            desc.writes
+        // `pillow` and `extract_bezier` also declare the later data they clear on a re-run;
+        // on a first run it is still empty.
+        let first_run_writes = match desc.id {
+            StageId::Pillow => desc.writes - Data::SMOOTH_POS - Data::CONTROL_POINTS,
+            // Off by default: they only clear their (still empty) data.
+            StageId::BuildTspline | StageId::ExtractBezier | StageId::CertifyJacobians => {
+                Data::empty()
+            }
+            _ => desc.writes,
         };
         assert_eq!(
             changed, first_run_writes,

@@ -18,8 +18,20 @@ fn class_of(code: i32) -> CertificateClass {
     }
 }
 
-/// `(bezier.vtu, tspline.iga)` contents once `certify_jacobians` ran, `None` before.
-pub fn spline_outputs(engine: &Engine) -> Result<Option<(String, String)>, Error> {
+/// The T-spline output files of a run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SplineOutputs {
+    /// `bezier.vtu`, or why it cannot be written: VTK evaluates rational cells as
+    /// Σ w P B / Σ w B, so a cell whose weights vanish on part of a face (the boundary
+    /// convention after reconciliation, not a whole face the writer can cancel) has no VTK
+    /// form. `tspline.iga` carries the exact extraction either way.
+    pub bezier_vtu: Result<String, String>,
+    /// `tspline.iga`.
+    pub iga: String,
+}
+
+/// The T-spline outputs once `certify_jacobians` ran, `None` before.
+pub fn spline_outputs(engine: &Engine) -> Result<Option<SplineOutputs>, Error> {
     let res = engine.resources();
     let (Some(model), Some(qm), Some(_)) = (&res.tspline, &res.quality_mesh, &res.bezier_report)
     else {
@@ -49,10 +61,9 @@ pub fn spline_outputs(engine: &Engine) -> Result<Option<(String, String)>, Error
             irregular_zone: c.reconciled,
         })
         .collect();
-    let grid = bezier_grid(&elements, &data).map_err(|e: VtkError| Error::Output {
-        what: "bezier.vtu",
-        message: e.to_string(),
-    })?;
+    let bezier_vtu = bezier_grid(&elements, &data)
+        .map(|grid| grid.to_xml())
+        .map_err(|e: VtkError| e.to_string());
     let mut nodes: Vec<DVec3> = Vec::with_capacity(model.control_index.len());
     for &i in &model.control_index {
         let p = qm
@@ -78,5 +89,8 @@ pub fn spline_outputs(engine: &Engine) -> Result<Option<(String, String)>, Error
             .collect(),
         sets: Vec::new(),
     };
-    Ok(Some((grid.to_xml(), write_iga(&volume))))
+    Ok(Some(SplineOutputs {
+        bezier_vtu,
+        iga: write_iga(&volume),
+    }))
 }

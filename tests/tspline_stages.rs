@@ -1,0 +1,107 @@
+//! The T-spline stages (§3.4, §4) on a real mesh: topology tied to the pillowed T-mesh,
+//! Bézier entities consistent with their operators, certificate bookkeeping, `.iga` round
+//! trip, access declarations.
+
+mod common;
+
+use std::collections::BTreeMap;
+
+use glam::DVec3;
+use tsolid::components::{BezierCell, BezierGeometry, BezierOperator, BezierQuality, ControlPoint};
+use tsolid::{Config, Engine, StageId};
+
+fn engine() -> Engine {
+    let mut c = Config::paper_defaults();
+    c.optimize.max_sweeps = 3;
+    c.jacobians.certificate_depth = 0;
+    c.spline.enabled = true;
+    let mut e = Engine::new(common::load("paper/duck_319.obj"), c).expect("valid config");
+    e.run().expect("pipeline runs");
+    e
+}
+
+#[test]
+fn spline_stages_agree_with_the_tmesh_and_with_each_other() {
+    let e = engine();
+    let res = e.resources();
+    let model = res.tspline.as_ref().expect("build_tspline ran");
+    let qm = res.quality_mesh.as_ref().expect("pillow ran");
+    // One T-spline node per pillowed T-mesh node, each tied to a distinct one.
+    assert_eq!(model.topology.nodes.len(), qm.nodes.len());
+    let mut seen = model.control_index.clone();
+    seen.sort_unstable();
+    seen.dedup();
+    assert_eq!(seen.len(), qm.nodes.len(), "control_index is a bijection");
+    let k = &model.summary.kinds;
+    assert_eq!(k.extraordinary, 8);
+    assert_eq!(k.partial_extraordinary_boundary, 8, "A'..H'");
+    assert_eq!(
+        model.summary.n_elements,
+        qm.hexes.len(),
+        "octree leaves + pillow hexes"
+    );
+
+    // Bézier entities: every T-mesh element has at least one; counts agree with the report.
+    let world = e.world();
+    let report = res.bezier_report.as_ref().expect("certify_jacobians ran");
+    let mut per_element: BTreeMap<u32, usize> = BTreeMap::new();
+    let mut n = 0;
+    let control: Vec<DVec3> = model
+        .control_index
+        .iter()
+        .map(|&i| world.get::<&ControlPoint>(qm.nodes[i as usize]).expect("cp").0)
+        .collect();
+    for (cell, op, geo, q) in world
+        .query::<(&BezierCell, &BezierOperator, &BezierGeometry, &BezierQuality)>()
+        .iter()
+    {
+        n += 1;
+        *per_element.entry(cell.element).or_default() += 1;
+        assert_eq!(op.operator.len(), 64 * op.functions.len());
+        assert!((0..3).all(|a| cell.lo[a] < cell.hi[a]), "{cell:?}: empty box");
+        assert!(op.functions.windows(2).all(|w| w[0] < w[1]), "sorted, unique");
+        // B-spline → Bernstein coefficients are non-negative (kept by averaging).
+        assert!(op.operator.iter().all(|&v| v >= -1e-12), "{cell:?}");
+        // The stored rational form is the operator applied to the control points (w ≡ 1).
+        for j in 0..64 {
+            let (mut w, mut p) = (0.0, DVec3::ZERO);
+            for (r, &f) in op.functions.iter().enumerate() {
+                let m = op.operator[64 * r + j];
+                w += m;
+                p += m * control[f as usize];
+            }
+            assert!((w - geo.weights[j]).abs() <= 1e-12 * w.abs().max(1.0));
+            let scale = p.length().max(1.0);
+            assert!((p - geo.weighted_points[j]).length() <= 1e-10 * scale);
+        }
+        assert!((0..=2).contains(&q.certificate));
+    }
+    assert_eq!(n, report.elements);
+    assert_eq!(per_element.len(), qm.hexes.len(), "every T-mesh element has Bézier cells");
+    assert_eq!(
+        report.certified_positive + report.not_certified + report.proven_inverted,
+        report.elements
+    );
+    let hist: u64 = report.deciles.iter().sum::<u64>() + report.negative as u64;
+    assert_eq!(hist as usize, report.elements);
+
+    // The .iga file reads back with the same elements and control points.
+    let out = tsolid::io::spline_outputs(&e).expect("outputs").expect("spline ran");
+    let iga = tsolid::io::iga::parse_iga(&out.iga).expect("parses");
+    assert_eq!(iga.elements.len(), report.elements);
+    assert_eq!(iga.nodes, control);
+}
+
+#[test]
+fn spline_stages_write_what_they_declare() {
+    let mut e = engine();
+    for id in [
+        StageId::BuildTspline,
+        StageId::ExtractBezier,
+        StageId::CertifyJacobians,
+    ] {
+        let desc = tsolid::systems::desc(id);
+        let (changed, _) = common::run_checked(&mut e, desc).expect("stage runs");
+        assert_eq!(changed, desc.writes, "{id}");
+    }
+}
