@@ -22,6 +22,7 @@ pub(super) fn read(path: &Path, bytes: &[u8]) -> Result<(RawMesh, usize), ReadEr
         });
     }
     check_last_line(path, bytes)?;
+    check_attribute_indices(path, bytes)?;
     let options = tobj::LoadOptions {
         single_index: false,
         triangulate: false,
@@ -155,6 +156,70 @@ fn check_last_line(path: &Path, bytes: &[u8]) -> Result<(), ReadError> {
         location: Location::Line(line),
         expected: format!("{expected}, found {:?}", snippet(last)),
     })
+}
+
+/// Refuses face corners `v/vt/vn` whose texture or normal index names no record (when the
+/// file has such records; tobj ignores the indices otherwise). tobj resolves them to `usize`
+/// unchecked and multiplies by 2 or 3, which overflows for indices before the first record
+/// (a panic in builds with overflow checks, a wrong read in release). Only files with a `/`
+/// pay for the scan.
+fn check_attribute_indices(path: &Path, bytes: &[u8]) -> Result<(), ReadError> {
+    if !bytes.contains(&b'/') {
+        return Ok(());
+    }
+    let (text, _) = as_text(bytes);
+    let total = |keyword: &str| {
+        text.lines()
+            .filter(|l| l.split_whitespace().next() == Some(keyword))
+            .count()
+    };
+    let totals = [total("vt"), total("vn")];
+    if totals == [0, 0] {
+        return Ok(());
+    }
+    const NAMES: [&str; 2] = ["texture coordinate", "normal"];
+    let mut seen = [0usize; 2];
+    for (i, line) in text.lines().enumerate() {
+        let mut words = line.split_whitespace();
+        match words.next() {
+            Some("vt") => seen[0] += 1,
+            Some("vn") => seen[1] += 1,
+            Some("f") => {
+                for word in words {
+                    for (k, field) in word.split('/').skip(1).take(2).enumerate() {
+                        // Unparsable fields are tobj's (and `locate_error`'s) to report.
+                        let Ok(index) = field.parse::<i64>() else {
+                            continue;
+                        };
+                        let resolved = if index < 0 {
+                            seen[k] as i64 + index
+                        } else {
+                            index - 1
+                        };
+                        if totals[k] > 0 && !(0..totals[k] as i64).contains(&resolved) {
+                            let relative = match seen[k] {
+                                0 => "no relative index, none precedes this line".to_string(),
+                                n => format!("or a relative index -1..=-{n}"),
+                            };
+                            return Err(ReadError::Syntax {
+                                path: path.to_path_buf(),
+                                format: Format::Obj,
+                                location: Location::Line(i + 1),
+                                expected: format!(
+                                    "a {name} index naming one of the {count} {name} records: 1..={count} ({relative})",
+                                    name = NAMES[k],
+                                    count = totals[k],
+                                ),
+                                found: snippet(word),
+                            });
+                        }
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+    Ok(())
 }
 
 /// Turns a tobj error into a specific [`ReadError`] by finding the offending line.
