@@ -67,7 +67,10 @@ pub fn check(path: &Path, bytes: &[u8]) -> Outcome {
         }
     };
     assert_valid(&mesh);
-    assert!(report.raw_vertices >= mesh.n_vertices(), "report: {report:?}");
+    assert!(
+        report.raw_vertices >= mesh.n_vertices(),
+        "report: {report:?}"
+    );
     let (vertices, triangles) = (mesh.n_vertices(), mesh.n_triangles());
     let screen = (triangles <= SCREEN_MAX_TRIANGLES).then(|| screen(mesh));
     Outcome::Valid {
@@ -81,7 +84,10 @@ pub fn check(path: &Path, bytes: &[u8]) -> Outcome {
 /// Asserts what `InputMesh` promises.
 pub fn assert_valid(mesh: &InputMesh) {
     let (v, f) = (mesh.n_vertices(), mesh.n_triangles());
-    assert!(v >= 4 && f >= 4, "valid mesh with {v} vertices, {f} triangles");
+    assert!(
+        v >= 4 && f >= 4,
+        "valid mesh with {v} vertices, {f} triangles"
+    );
     let [lo, hi] = mesh.bbox;
     for (i, p) in mesh.positions.iter().enumerate() {
         assert!(p.is_finite(), "vertex {i} is not finite: {p}");
