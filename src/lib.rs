@@ -34,12 +34,16 @@
 pub struct ReadmeDoctests;
 
 pub mod access;
+pub mod bezier;
+pub mod components;
 pub mod config;
 pub mod engine;
 pub mod error;
 pub mod io;
+pub mod mapping;
 pub mod math;
 pub mod mesh;
+pub mod octree;
 pub mod par;
 pub mod profile;
 pub mod report;
