@@ -50,8 +50,9 @@ pub enum Error {
 }
 
 impl Error {
-    /// Process exit code for the CLI: 1 for bad input (mesh or file), 2 for usage and config
-    /// errors, 3 for internal failures.
+    /// Process exit code for the CLI: 1 for bad input (mesh or file, or a resource limit the
+    /// input exceeds, see [`StageError::is_input_defect`]), 2 for usage and config errors, 3
+    /// for internal failures.
     pub fn exit_code(&self) -> i32 {
         match self {
             Error::Read(_) | Error::InvalidInput(_) => 1,
@@ -85,8 +86,21 @@ pub enum StageError {
 }
 
 impl StageError {
-    /// Whether the failure is the input's fault (CLI exit code 1).
+    /// Whether the failure is the input's fault, or a resource limit this input exceeds
+    /// under a valid configuration (CLI exit code 1): input defects, a mesh too coarse for
+    /// eight corners, a corner override the mesh cannot honour, and the element budget.
+    /// Everything else is an internal failure (exit code 3).
     pub fn is_input_defect(&self) -> bool {
-        matches!(self, StageError::Input(_))
+        use crate::mapping::MappingError;
+        matches!(
+            self,
+            StageError::Input(_)
+                | StageError::Octree(OctreeError::TooManyElements { .. })
+                | StageError::Mapping(
+                    MappingError::TooFewVertices { .. }
+                        | MappingError::CornerOutOfRange { .. }
+                        | MappingError::RepeatedCorner { .. }
+                )
+        )
     }
 }

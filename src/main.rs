@@ -1,7 +1,7 @@
 //! The `tsolid` command line: `build`, `check`, `stages`.
 //!
-//! Exit codes: 0 success, 1 input defect (bad mesh or unreadable file), 2 usage or config
-//! error, 3 internal error.
+//! Exit codes: 0 success, 1 input defect (bad mesh or unreadable file, or a resource limit
+//! such as `--max-elements` that this input exceeds), 2 usage or config error, 3 internal error.
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -59,12 +59,19 @@ struct BuildArgs {
     corners: Option<Vec<u32>>,
     /// Surface tolerance ε of the octree refinement, relative to the bounding-box diagonal
     /// (config `refine.eps`).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     eps: Option<f64>,
     /// Deepest octree level (config `refine.max_level`): a coarser T-mesh of the same
     /// construction.
     #[arg(long)]
     max_level: Option<u8>,
+    /// Element budget of the octree refinement (config `refine.max_elements`): refinement
+    /// stops with a named error when ε would need more.
+    #[arg(long)]
+    max_elements: Option<u64>,
+    /// Refuse input files larger than this many bytes before reading them (default 2 GiB).
+    #[arg(long, value_name = "BYTES")]
+    max_input_bytes: Option<u64>,
     /// Print the per-stage profile table.
     #[arg(long)]
     profile: bool,
@@ -106,8 +113,9 @@ fn main() -> ExitCode {
     }
 }
 
-fn load(path: &Path) -> anyhow::Result<(InputMesh, MeshReport)> {
-    tsolid::io::load_mesh(path).with_context(|| format!("{} is not a usable mesh", path.display()))
+fn load(path: &Path, options: &tsolid::io::ReadOptions) -> anyhow::Result<(InputMesh, MeshReport)> {
+    tsolid::io::load_mesh_with(path, options)
+        .with_context(|| format!("{} is not a usable mesh", path.display()))
 }
 
 fn build(args: &BuildArgs) -> anyhow::Result<()> {
@@ -133,6 +141,9 @@ fn build(args: &BuildArgs) -> anyhow::Result<()> {
     if let Some(level) = args.max_level {
         config.refine.max_level = level;
     }
+    if let Some(n) = args.max_elements {
+        config.refine.max_elements = n;
+    }
     for assignment in &args.set {
         let (key, value) = assignment.split_once('=').ok_or_else(|| {
             Error::Config(tsolid::ConfigError::UnknownKey {
@@ -141,7 +152,13 @@ fn build(args: &BuildArgs) -> anyhow::Result<()> {
         })?;
         config.set(key, value).map_err(Error::from)?;
     }
-    let (mesh, mesh_report) = load(&mesh_path)?;
+    config.validate().map_err(Error::from)?;
+    let read_options = tsolid::io::ReadOptions {
+        max_bytes: args
+            .max_input_bytes
+            .unwrap_or(tsolid::io::DEFAULT_MAX_BYTES),
+    };
+    let (mesh, mesh_report) = load(&mesh_path, &read_options)?;
     if !args.quiet {
         println!(
             "{}: {} vertices, {} triangles, bbox diagonal {:.6}",
@@ -169,7 +186,9 @@ fn build(args: &BuildArgs) -> anyhow::Result<()> {
         let pool = tsolid::par::thread_pool(n).context("cannot start the thread pool")?;
         engine = engine.with_thread_pool(pool);
     }
-    engine.run()?;
+    engine
+        .run()
+        .with_context(|| format!("{} could not be processed", mesh_path.display()))?;
     let info = InputInfo {
         file: mesh_path.display().to_string(),
         mesh_report,
@@ -220,7 +239,7 @@ fn build(args: &BuildArgs) -> anyhow::Result<()> {
 }
 
 fn check(path: &Path) -> anyhow::Result<()> {
-    let (mesh, mesh_report) = load(path)?;
+    let (mesh, mesh_report) = load(path, &tsolid::io::ReadOptions::default())?;
     let mut config = Config::paper_defaults();
     // `check` reports intersections instead of stopping at them.
     config.mesh.self_intersections = tsolid::config::SelfIntersectionPolicy::Warn;

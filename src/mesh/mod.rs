@@ -141,6 +141,14 @@ pub struct MeshReport {
     pub diagnostics: Vec<Diagnostic>,
 }
 
+/// Largest coordinate magnitude accepted: cubes of coordinate differences (volumes) stay
+/// far from f64 overflow (1.8e308).
+pub const MAX_COORDINATE: f64 = 1e100;
+
+/// Smallest bounding-box diagonal accepted: cubes of lengths (volumes) stay far from f64
+/// underflow (2.2e-308).
+pub const MIN_DIAGONAL: f64 = 1e-100;
+
 /// Why an input mesh is rejected. Each variant carries counts and the first few offending
 /// indices (0-based, into the mesh as read, after welding where the variant says so).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -160,6 +168,15 @@ pub enum InputDefect {
         count: usize,
         /// The first few vertex indices.
         first: Vec<usize>,
+    },
+    /// Coordinates so large or a bounding box so small that lengths, areas and volumes
+    /// (up to third powers of coordinate differences) would overflow or underflow f64.
+    #[error("coordinates out of range: largest magnitude {max_abs:e}, bounding-box diagonal {diagonal:e}; tsolid needs |coordinate| ≤ {MAX_COORDINATE:e} and a diagonal in [{MIN_DIAGONAL:e}, {MAX_COORDINATE:e}] (rescale the mesh)")]
+    CoordinateRange {
+        /// The largest coordinate magnitude of a used vertex.
+        max_abs: f64,
+        /// The bounding-box diagonal of the used vertices (may be infinite).
+        diagonal: f64,
     },
     /// Triangle corners that name no vertex.
     #[error("{count} triangle corners index past the {vertices} vertices (first: triangle, index {first:?})")]

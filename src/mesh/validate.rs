@@ -6,7 +6,8 @@ use glam::DVec3;
 
 use super::topology::HalfEdge;
 use super::{
-    signed_volume, InputDefect, InputMesh, MeshReport, MeshTopology, ReadHints, MAX_LISTED,
+    signed_volume, InputDefect, InputMesh, MeshReport, MeshTopology, ReadHints, MAX_COORDINATE,
+    MAX_LISTED, MIN_DIAGONAL,
 };
 use crate::io::RawMesh;
 use crate::stage::Diagnostic;
@@ -129,6 +130,23 @@ pub(super) fn validate(
             vertices: positions.len(),
             triangles: triangles.len(),
         });
+    }
+
+    let (lo, hi, max_abs) = positions.iter().fold(
+        (DVec3::INFINITY, DVec3::NEG_INFINITY, 0.0f64),
+        |(lo, hi, m), p| (lo.min(*p), hi.max(*p), m.max(p.abs().max_element())),
+    );
+    // Scaled, so that the length itself neither overflows nor underflows.
+    let span = hi - lo;
+    let largest = span.max_element();
+    let diagonal = if largest > 0.0 && largest.is_finite() {
+        largest * (span / largest).length()
+    } else {
+        largest
+    };
+    let in_range = |x: f64| (MIN_DIAGONAL..=MAX_COORDINATE).contains(&x);
+    if max_abs > MAX_COORDINATE || !in_range(diagonal) {
+        return Err(InputDefect::CoordinateRange { max_abs, diagonal });
     }
 
     let degenerate: Vec<usize> = triangles

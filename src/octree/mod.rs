@@ -21,7 +21,7 @@ pub use tree::Octree;
 pub enum OctreeError {
     /// Refinement would exceed the element budget.
     #[error(
-        "eps {eps} too small for max level {max_level}: refining to level {level} needs at least {needed} elements, more than refine.max_elements = {max_elements}; raise refine.max_elements or refine.eps"
+        "eps {eps} too small for max level {max_level}: refining to level {level} needs at least {needed} elements, more than refine.max_elements = {max_elements}; raise refine.max_elements or refine.eps (--max-elements, --eps)"
     )]
     TooManyElements {
         /// The configured tolerance (relative to the bounding-box diagonal).

@@ -1,0 +1,147 @@
+//! Absurd parameters are rejected at `Config::set` / `Config::validate` with a message naming
+//! the parameter, for every numeric key of the configuration (the list of keys is read from
+//! the serialised defaults, so a new key without bad values here fails the test), and the
+//! CLI maps them to exit code 2 before reading the mesh.
+
+use std::process::Command;
+
+use serde_json::Value;
+use tsolid::{Config, ConfigError};
+
+/// Values no numeric parameter accepts.
+const ALWAYS_BAD: [&str; 11] = [
+    "-1", "-0.5", "NaN", "nan", "inf", "-inf", "1e400", "null", "\"5\"", "[]", "1e300",
+];
+
+/// Further bad values per key (range ends, types); every numeric key must be listed.
+const BAD: [(&str, &[&str]); 5] = [
+    (
+        "curves.max_refinement_rounds",
+        &["33", "1000", "4294967296", "1.5"],
+    ),
+    (
+        "refine.eps",
+        &["0", "-0", "1e-300", "5e-324", "1.0000001", "2", "1e9"],
+    ),
+    ("refine.min_level", &["21", "30", "255", "256", "2.5"]),
+    ("refine.max_level", &["21", "30", "64", "255", "256", "3.5"]),
+    ("refine.max_elements", &["0", "1.5", "18446744073709551616"]),
+];
+
+/// Every `section.key` whose default is a number.
+fn numeric_keys() -> Vec<String> {
+    let tree = serde_json::to_value(Config::paper_defaults()).expect("serialisable");
+    let mut keys = Vec::new();
+    for (section, fields) in tree.as_object().expect("an object") {
+        for (key, value) in fields.as_object().expect("sections are objects") {
+            if matches!(value, Value::Number(_)) {
+                keys.push(format!("{section}.{key}"));
+            }
+        }
+    }
+    keys.sort();
+    keys
+}
+
+#[test]
+fn every_numeric_key_rejects_absurd_values_naming_the_parameter() {
+    let keys = numeric_keys();
+    let mut listed: Vec<String> = BAD.iter().map(|(k, _)| k.to_string()).collect();
+    listed.sort();
+    assert_eq!(
+        keys, listed,
+        "every numeric config key needs bad values here"
+    );
+    let mut rejected = 0;
+    for (key, extra) in BAD {
+        for value in ALWAYS_BAD.iter().chain(extra.iter()) {
+            let mut config = Config::paper_defaults();
+            let err = match config.set(key, value) {
+                Ok(()) => panic!("{key} = {value} was accepted: {config:?}"),
+                Err(e) => e,
+            };
+            assert!(
+                matches!(
+                    err,
+                    ConfigError::OutOfRange { .. } | ConfigError::BadValue { .. }
+                ),
+                "{key} = {value}: {err:?}"
+            );
+            let message = err.to_string();
+            assert!(message.contains(key), "{key} = {value}: {message}");
+            assert_eq!(
+                config,
+                Config::paper_defaults(),
+                "{key} = {value}: a rejected set changed the config"
+            );
+            rejected += 1;
+        }
+    }
+    assert_eq!(rejected, 5 * ALWAYS_BAD.len() + 4 + 7 + 5 + 6 + 3);
+}
+
+/// The values a direct field assignment can hold but `set` cannot express (NaN, ±inf) are
+/// caught by `validate`, naming the parameter.
+#[test]
+fn validate_rejects_non_finite_and_out_of_range_fields() {
+    let cases: [(&str, fn(&mut Config)); 9] = [
+        ("refine.eps", |c| c.refine.eps = f64::NAN),
+        ("refine.eps", |c| c.refine.eps = f64::INFINITY),
+        ("refine.eps", |c| c.refine.eps = f64::NEG_INFINITY),
+        ("refine.eps", |c| c.refine.eps = 0.0),
+        ("refine.eps", |c| c.refine.eps = -1e-3),
+        ("refine.max_level", |c| c.refine.max_level = 30),
+        ("refine.min_level", |c| {
+            c.refine.min_level = 5;
+            c.refine.max_level = 4;
+        }),
+        ("refine.max_elements", |c| c.refine.max_elements = 0),
+        ("curves.max_refinement_rounds", |c| {
+            c.curves.max_refinement_rounds = u32::MAX
+        }),
+    ];
+    for (key, f) in cases {
+        let mut config = Config::paper_defaults();
+        f(&mut config);
+        match config.validate() {
+            Err(ConfigError::OutOfRange { parameter, .. }) => assert_eq!(parameter, key),
+            other => panic!("{key}: expected OutOfRange, got {other:?}"),
+        }
+    }
+    // The smallest uniform start that fits the budget is accepted, one element less is not.
+    let mut config = Config::paper_defaults();
+    config.refine.min_level = 2;
+    config.refine.max_elements = 64;
+    assert!(config.validate().is_ok());
+    config.refine.max_elements = 63;
+    assert!(config.validate().is_err());
+}
+
+/// The CLI rejects bad values of its own flags and of `--set` with exit code 2 and the
+/// parameter's name, before it reads the mesh (the mesh path does not exist).
+#[test]
+fn cli_rejects_absurd_parameters_with_exit_2() {
+    let cases: [(&[&str], &str); 7] = [
+        (&["--eps", "0"], "refine.eps"),
+        (&["--eps", "-1e-3"], "refine.eps"),
+        (&["--eps", "NaN"], "refine.eps"),
+        (&["--eps", "inf"], "refine.eps"),
+        (&["--max-level", "30"], "refine.max_level"),
+        (&["--max-elements", "0"], "refine.max_elements"),
+        (
+            &["--set", "curves.max_refinement_rounds=99"],
+            "curves.max_refinement_rounds",
+        ),
+    ];
+    for (args, key) in cases {
+        let output = Command::new(env!("CARGO_BIN_EXE_tsolid"))
+            .arg("build")
+            .args(args)
+            .arg("/nonexistent/mesh.obj")
+            .output()
+            .expect("binary runs");
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert_eq!(output.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(stderr.contains(key), "{args:?}: {stderr}");
+    }
+}
