@@ -147,9 +147,13 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
         patches,
     };
     let n_items = mesh.n_triangles() as u64;
+    // The statistics above are computed relative to the working mesh's offset (placement
+    // invariant); the map evaluates surface points in model coordinates.
+    let mut absolute = mesh.clone();
+    absolute.make_absolute(&input.positions);
     let map = Arc::new(PatchMap::new(
         input.triangles.clone(),
-        mesh.clone(),
+        absolute,
         layout.triangle_face.clone(),
         cube,
         corners.vertices,

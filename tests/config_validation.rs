@@ -84,7 +84,8 @@ fn every_numeric_key_rejects_absurd_values_naming_the_parameter() {
 /// caught by `validate`, naming the parameter.
 #[test]
 fn validate_rejects_non_finite_and_out_of_range_fields() {
-    let cases: [(&str, fn(&mut Config)); 9] = [
+    type Edit = fn(&mut Config);
+    let cases: [(&str, Edit); 9] = [
         ("refine.eps", |c| c.refine.eps = f64::NAN),
         ("refine.eps", |c| c.refine.eps = f64::INFINITY),
         ("refine.eps", |c| c.refine.eps = f64::NEG_INFINITY),

@@ -18,19 +18,6 @@ const LENGTH_KEYS: [&str; 3] = ["curve_lengths", "diagonal", "edge_length"];
 /// Relative agreement required of every statistic.
 const REL: f64 = 1e-9;
 
-/// Per-triangle extremes of the mapping (one sliver decides them).
-const EXTREME_KEYS: [&str; 3] = [
-    "min_area_ratio",
-    "max_area_ratio",
-    "max_angle_distortion_deg",
-];
-
-/// Agreement of [`EXTREME_KEYS`] under translation: the working mesh stores the vertices it
-/// inserts (centroids of all-boundary triangles, edge midpoints) in model coordinates, so at
-/// 1e6 they are rounded to ulp(1e6) = 1.2e-10 — a relative change of ~1e-9 in the angles of a
-/// triangle 1/50 of the diagonal across. Every other statistic meets [`REL`].
-const REL_EXTREME_TRANSLATED: f64 = 1e-7;
-
 struct Run {
     mapping: Value,
     tmesh: Value,
@@ -77,8 +64,7 @@ fn run(rel: &str, snap: f64, scale: f64, shift: f64) -> Run {
 
 /// Compares two reports: integers, strings and booleans exactly, numbers to [`REL`]
 /// (lengths after dividing the transformed run's by `scale`).
-/// `extreme` is the agreement required of [`EXTREME_KEYS`]; `rel` the current value's.
-fn same(path: &str, base: &Value, other: &Value, scale: f64, length: bool, extreme: f64, rel: f64) {
+fn same(path: &str, base: &Value, other: &Value, scale: f64, length: bool) {
     match (base, other) {
         (Value::Object(a), Value::Object(b)) => {
             assert_eq!(
@@ -88,33 +74,20 @@ fn same(path: &str, base: &Value, other: &Value, scale: f64, length: bool, extre
             );
             for (k, v) in a {
                 let length = length || LENGTH_KEYS.contains(&k.as_str());
-                let rel = if EXTREME_KEYS.contains(&k.as_str()) {
-                    extreme
-                } else {
-                    rel
-                };
-                same(
-                    &format!("{path}.{k}"),
-                    v,
-                    &b[k],
-                    scale,
-                    length,
-                    extreme,
-                    rel,
-                );
+                same(&format!("{path}.{k}"), v, &b[k], scale, length);
             }
         }
         (Value::Array(a), Value::Array(b)) => {
             assert_eq!(a.len(), b.len(), "{path}: lengths");
             for (i, (x, y)) in a.iter().zip(b).enumerate() {
-                same(&format!("{path}[{i}]"), x, y, scale, length, extreme, rel);
+                same(&format!("{path}[{i}]"), x, y, scale, length);
             }
         }
         (Value::Number(x), Value::Number(y)) if x.is_f64() || y.is_f64() => {
             let (x, y) = (x.as_f64().expect("a number"), y.as_f64().expect("a number"));
             let y = if length { y / scale } else { y };
             assert!(
-                (x - y).abs() <= rel * x.abs().max(y.abs()).max(if length { 0.0 } else { 1.0 }),
+                (x - y).abs() <= REL * x.abs().max(y.abs()).max(if length { 0.0 } else { 1.0 }),
                 "{path}: {x} vs {y} (rel {:e})",
                 (x - y).abs() / x.abs().max(1e-300)
             );
@@ -124,7 +97,8 @@ fn same(path: &str, base: &Value, other: &Value, scale: f64, length: bool, extre
 }
 
 /// The translation is compared against the mesh snapped to the 1e6 grid, so that `p + 1e6` is
-/// exact and any difference is the library's own rounding (translating the raw coordinates
+/// exact and any difference is the library's own rounding (the working mesh of the mapping
+/// keeps its positions relative to the first input vertex for this reason) (translating the raw coordinates
 /// would already round them by ulp(1e6) = 1.2e-10, a relative change of 1e-8 in the area of
 /// a triangle 1/100 of the diagonal across: an input change, not a library one).
 fn check(rel: &str) {
@@ -139,19 +113,12 @@ fn check(rel: &str) {
         };
         let other = run(rel, snap, scale, shift);
         let what = format!("{rel} ×{scale:e} +{shift:e}");
-        let extreme = if shift == 0.0 {
-            REL
-        } else {
-            REL_EXTREME_TRANSLATED
-        };
         same(
             &format!("{what} mapping"),
             &base.mapping,
             &other.mapping,
             scale,
             false,
-            extreme,
-            REL,
         );
         same(
             &format!("{what} tmesh"),
@@ -159,8 +126,6 @@ fn check(rel: &str) {
             &other.tmesh,
             scale,
             false,
-            REL,
-            REL,
         );
         assert_eq!(base.nodes.len(), other.nodes.len(), "{what}: node count");
         let tol = REL * other.diagonal;

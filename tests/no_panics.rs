@@ -391,49 +391,171 @@ fn check_rejects_the_synthetic_corpus_with_exit_1() {
     }
 }
 
-/// Valid but awkward meshes run the whole pipeline: each either completes (exit 0, a report)
-/// or fails with exit 1, a message, and no outputs — never a panic or an internal error.
+/// Valid but awkward meshes run the whole pipeline: each completes (exit 0 and a report) or
+/// fails as expected with exit 1, a named error and no outputs — never a panic or an internal
+/// error.
 #[test]
 fn awkward_valid_meshes_complete_or_fail_cleanly() {
     let dir = scratch("awkward");
     let out = dir.join("out");
-    let sliver = {
-        // The octahedron with its top vertex pushed almost into the equator plane's edge 0-2:
-        // needle and cap triangles of quality ~1e-6.
-        let mut p = poly(&OCT, &OCT_FACES);
-        p.positions[4] = [0.5, 0.5, 1e-6];
+    let sphere = || Poly::from_raw(&tsolid::mesh::fixtures::icosphere_raw(1));
+    let map = |f: fn([f64; 3]) -> [f64; 3]| {
+        let mut p = sphere();
+        for q in &mut p.positions {
+            *q = f(*q);
+        }
         p
     };
-    let long = Poly {
-        positions: OCT.iter().map(|p| [p[0] * 1e3, p[1], p[2]]).collect(),
-        faces: OCT_FACES.iter().map(|f| f.to_vec()).collect(),
+    // One vertex pulled almost onto the segment between two of its neighbours: needles.
+    let mut sliver = sphere();
+    let (a, b) = (sliver.positions[0], sliver.positions[2]);
+    let m = sliver
+        .faces
+        .iter()
+        .flatten()
+        .copied()
+        .find(|&v| v > 5)
+        .unwrap_or(6);
+    sliver.positions[m] = [
+        0.5 * (a[0] + b[0]) + 1e-7,
+        0.5 * (a[1] + b[1]) + 1e-7,
+        0.5 * (a[2] + b[2]) + 1e-7,
+    ];
+    let cube = {
+        let c = |i: usize| [(i & 1) as f64, ((i >> 1) & 1) as f64, ((i >> 2) & 1) as f64];
+        Poly {
+            positions: (0..8).map(c).collect(),
+            faces: [
+                [0, 2, 3, 1],
+                [4, 5, 7, 6],
+                [0, 1, 5, 4],
+                [2, 6, 7, 3],
+                [0, 4, 6, 2],
+                [1, 3, 7, 5],
+            ]
+            .iter()
+            .map(|f| f.to_vec())
+            .collect(),
+        }
     };
-    let cases: Vec<(&str, Poly)> = vec![
-        ("tetrahedron.obj", poly(&TET, &TET_FACES)),
-        ("octahedron.obj", poly(&OCT, &OCT_FACES)),
-        ("sliver.obj", sliver),
-        ("long.obj", long),
+    let too_coarse = "cannot select 8 distinct corner vertices";
+    let cases: Vec<(&str, Vec<u8>, Option<&str>)> = vec![
         (
-            "icosphere1.obj",
-            Poly::from_raw(&tsolid::mesh::fixtures::icosphere_raw(1)),
+            "tetrahedron.obj",
+            common::obj(&poly(&TET, &TET_FACES)).into_bytes(),
+            Some(too_coarse),
+        ),
+        (
+            "octahedron.obj",
+            common::obj(&poly(&OCT, &OCT_FACES)).into_bytes(),
+            Some(too_coarse),
+        ),
+        ("cube.obj", common::obj(&cube).into_bytes(), None),
+        ("sphere.obj", common::obj(&sphere()).into_bytes(), None),
+        // Zero facet normals (automesh panics on these): normals are ignored.
+        (
+            "sphere_zero_normals.stl",
+            common::stl_binary(&sphere()),
+            None,
+        ),
+        (
+            "sphere_zero_normals_ascii.stl",
+            common::stl_ascii(&sphere()).into_bytes(),
+            None,
+        ),
+        ("sliver.obj", common::obj(&sliver).into_bytes(), None),
+        (
+            "long.obj",
+            common::obj(&map(|q| [q[0] * 1e3, q[1], q[2]])).into_bytes(),
+            None,
+        ),
+        (
+            "flat.obj",
+            common::obj(&map(|q| [q[0], q[1], q[2] * 1e-3])).into_bytes(),
+            None,
+        ),
+        (
+            "far.obj",
+            common::obj(&map(|q| q.map(|x| x * 1e-3 + 1e5))).into_bytes(),
+            None,
         ),
     ];
-    for (name, mesh) in cases {
+    for (name, bytes, expected) in cases {
         let path = dir.join(name);
-        std::fs::write(&path, common::obj(&mesh)).expect("temp file is writable");
+        std::fs::write(&path, bytes).expect("temp file is writable");
         let _ = std::fs::remove_dir_all(&out);
         let output = build(&path, &out, &["--quiet"]);
         let stderr = String::from_utf8_lossy(&output.stderr);
-        match output.status.code() {
-            Some(0) => assert!(
-                out.join("report.json").is_file(),
-                "{name}: success without a report"
-            ),
-            Some(1) => {
-                assert!(stderr.starts_with("error: "), "{name}: {stderr}");
+        match expected {
+            None => {
+                assert_eq!(output.status.code(), Some(0), "{name}: {stderr}");
+                assert!(out.join("report.json").is_file(), "{name}: no report");
+            }
+            Some(words) => {
+                assert_eq!(output.status.code(), Some(1), "{name}: {stderr}");
+                assert!(
+                    stderr.starts_with("error: ") && stderr.contains(words),
+                    "{name}: {stderr}"
+                );
                 assert!(files_in(&out).is_empty(), "{name}: partial outputs");
             }
-            other => panic!("{name}: exit {other:?}: {stderr}"),
         }
     }
+}
+
+/// The resource limits of the CLI: `--max-input-bytes` refuses a file before reading it, and
+/// `--max-elements` stops the octree with the actionable message — exit 1, no outputs.
+#[test]
+fn resource_limits_are_named_errors_with_exit_1_and_no_outputs() {
+    let out = scratch("limits").join("out");
+    let duck = common::data_path("meshes/paper/duck_319.obj");
+    let bytes = std::fs::metadata(&duck).expect("duck exists").len();
+    let cases: [(&[&str], Vec<String>); 2] = [
+        (
+            &["--max-input-bytes", "1000"],
+            vec![format!(
+                "has {bytes} bytes, more than the limit of 1000 bytes"
+            )],
+        ),
+        (
+            &["--max-elements", "100"],
+            vec![
+                "subdivide_octree".to_string(),
+                "more than refine.max_elements = 100".to_string(),
+                "raise refine.max_elements or refine.eps (--max-elements, --eps)".to_string(),
+            ],
+        ),
+    ];
+    for (args, words) in cases {
+        let output = build(&duck, &out, args);
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert_eq!(output.status.code(), Some(1), "{args:?}: {stderr}");
+        assert!(stderr.contains(&duck.display().to_string()), "{stderr}");
+        for w in &words {
+            assert!(
+                stderr.contains(w.as_str()),
+                "{args:?}: {w:?} missing from {stderr}"
+            );
+        }
+        assert!(files_in(&out).is_empty(), "{args:?}: partial outputs");
+    }
+    // Within the limits the same mesh builds.
+    let output = build(
+        &duck,
+        &out,
+        &[
+            "--quiet",
+            "--max-input-bytes",
+            &bytes.to_string(),
+            "--max-elements",
+            "100000",
+        ],
+    );
+    assert_eq!(
+        output.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    assert!(out.join("report.json").is_file());
 }

@@ -20,10 +20,17 @@ pub struct SurfacePoint {
 }
 
 /// A refinement of the input mesh (see the module docs).
+///
+/// Positions are stored relative to [`WorkingMesh::offset`] (the first input vertex), so that
+/// the points the refinement inserts are rounded at the scale of the mesh, not at the scale of
+/// its placement: a mesh translated by 1e6 gives the same working mesh, not one whose midpoints
+/// are rounded to ulp(1e6). [`WorkingMesh::make_absolute`] returns to model coordinates.
 #[derive(Debug, Clone, PartialEq)]
 pub struct WorkingMesh {
-    /// Vertex positions (input vertices first, unchanged).
+    /// Vertex positions minus `offset` (input vertices first).
     pub positions: Vec<DVec3>,
+    /// The origin of `positions` in model coordinates (zero after `make_absolute`).
+    pub offset: DVec3,
     /// Triangles, counter-clockwise seen from outside.
     pub triangles: Vec<[u32; 3]>,
     /// The input triangle containing each working triangle.
@@ -52,14 +59,27 @@ impl WorkingMesh {
                 SurfacePoint { triangle: t, bary }
             })
             .collect();
+        let offset = input.positions.first().copied().unwrap_or(DVec3::ZERO);
         WorkingMesh {
-            positions: input.positions.clone(),
+            positions: input.positions.iter().map(|&p| p - offset).collect(),
+            offset,
             triangles: input.triangles.clone(),
             parent: (0..input.n_triangles() as u32).collect(),
             origin,
             n_input_vertices: n,
             topology: input.topology.clone(),
         }
+    }
+
+    /// Converts the positions to model coordinates: the input vertices get their positions in
+    /// `input_positions` back exactly, the inserted ones `position + offset`.
+    pub fn make_absolute(&mut self, input_positions: &[DVec3]) {
+        let n = self.n_input_vertices;
+        self.positions[..n].copy_from_slice(&input_positions[..n]);
+        for p in &mut self.positions[n..] {
+            *p += self.offset;
+        }
+        self.offset = DVec3::ZERO;
     }
 
     /// Number of vertices.
@@ -108,6 +128,7 @@ impl WorkingMesh {
         let mut mid = vec![u32::MAX; topo.n_edges()];
         let mut out = WorkingMesh {
             positions: self.positions.clone(),
+            offset: self.offset,
             triangles: Vec::with_capacity(self.triangles.len() + 3 * edges.len()),
             parent: Vec::with_capacity(self.triangles.len() + 3 * edges.len()),
             origin: self.origin.clone(),
@@ -189,6 +210,7 @@ impl WorkingMesh {
         let mut split = vec![u32::MAX; self.triangles.len()];
         let mut out = WorkingMesh {
             positions: self.positions.clone(),
+            offset: self.offset,
             triangles: Vec::with_capacity(self.triangles.len() + 2 * triangles.len()),
             parent: Vec::with_capacity(self.triangles.len() + 2 * triangles.len()),
             origin: self.origin.clone(),
@@ -269,6 +291,7 @@ impl WorkingMesh {
 impl Fingerprint for WorkingMesh {
     fn fingerprint(&self, h: &mut Fingerprinter) {
         self.positions.fingerprint(h);
+        self.offset.fingerprint(h);
         self.triangles.fingerprint(h);
         self.parent.fingerprint(h);
         for o in &self.origin {
