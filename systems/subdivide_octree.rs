@@ -171,8 +171,18 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
         diagnostics.push(Diagnostic::new(
             "refine_level_cap",
             format!(
-                "{} boundary faces still exceed eps = {} x diagonal at max_level {}; raise refine.max_level for the full resolution",
-                outcome.capped_faces, config.eps, config.max_level
+                "{} boundary faces still exceed eps = {} x diagonal at max_level {}; {}",
+                outcome.capped_faces,
+                config.eps,
+                config.max_level,
+                if config.max_level < crate::components::MAX_LEVEL {
+                    "raise refine.max_level (--max-level) for the full resolution".to_string()
+                } else {
+                    format!(
+                        "{} is the deepest level the octree holds: the surface map compresses these faces below its resolution (raise refine.eps, --eps, or choose other corners, --corners)",
+                        crate::components::MAX_LEVEL
+                    )
+                }
             ),
         ));
     }

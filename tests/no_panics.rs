@@ -559,3 +559,37 @@ fn resource_limits_are_named_errors_with_exit_1_and_no_outputs() {
     );
     assert!(out.join("report.json").is_file());
 }
+
+/// The thin `sword` blade leaves boundary faces above ε at the level cap: the run completes
+/// and the diagnostic names a fix that exists (at the deepest level, "raise max_level" is not
+/// one).
+#[test]
+fn sword_level_cap_diagnostic_is_actionable() {
+    let out = scratch("sword").join("out");
+    let sword = common::data_path("meshes/sword.obj");
+    for (args, words) in [
+        (
+            &[][..],
+            &[
+                "24 boundary faces still exceed eps = 0.005 x diagonal at max_level 20",
+                "20 is the deepest level the octree holds",
+                "raise refine.eps, --eps",
+            ][..],
+        ),
+        (
+            &["--max-level", "9"][..],
+            &[
+                "19 boundary faces still exceed eps = 0.005 x diagonal at max_level 9",
+                "raise refine.max_level (--max-level)",
+            ][..],
+        ),
+    ] {
+        let output = build(&sword, &out, args);
+        let stdout = String::from_utf8_lossy(&output.stdout);
+        assert_eq!(output.status.code(), Some(0), "{args:?}: {stdout}");
+        for w in words {
+            assert!(stdout.contains(w), "{args:?}: {w:?} missing from {stdout}");
+        }
+        assert!(out.join("report.json").is_file());
+    }
+}
