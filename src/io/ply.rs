@@ -389,6 +389,11 @@ fn read_ascii(
         }
     };
     for (e, element) in header.elements.iter().enumerate() {
+        if element.properties.is_empty() {
+            // Records without properties hold no words: nothing to read, however large the
+            // declared count (looping over it would take time proportional to a header number).
+            continue;
+        }
         for i in 0..element.count {
             let missing = |what: &str| ReadError::Truncated {
                 path: path.to_path_buf(),
@@ -469,6 +474,10 @@ fn read_binary(
     let little = header.format == Format::PlyBinaryLe;
     let mut at = header.data_start;
     for (e, element) in header.elements.iter().enumerate() {
+        if element.properties.is_empty() {
+            // Zero-byte records: nothing to read, however large the declared count.
+            continue;
+        }
         for i in 0..element.count {
             let mut face_start = at;
             for ((name, property), role) in element.properties.iter().zip(&roles[e]) {

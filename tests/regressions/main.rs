@@ -132,3 +132,85 @@ fn obj_valid_texture_and_normal_indices_still_read() {
         "{outcome:?}"
     );
 }
+
+/// Fuzzer finding 2 (target `sniff`, a libFuzzer timeout): a PLY element without properties
+/// (`element vervex 66666661` in the fuzzer's input) made the reader loop once per declared
+/// record while reading nothing — time proportional to a header number, unbounded for counts
+/// near 2⁶⁴. Such elements are now skipped; the fuzzer's input is a syntax error in its face
+/// data at once.
+#[test]
+fn ply_fuzzer_input_with_a_huge_empty_element_is_a_syntax_error() {
+    match read("ply_empty_element_huge_count_fuzzer.ply") {
+        Err(ReadError::Syntax { expected, .. }) => {
+            assert!(expected.contains("at least 3 vertices"), "{expected}")
+        }
+        other => panic!("expected a syntax error, got {other:?}"),
+    }
+}
+
+/// A valid tetrahedron with a property-less element of count 10¹⁸ before its faces, in ASCII
+/// and both binary encodings, reads as the tetrahedron (without the fix this never returns).
+#[test]
+fn ply_empty_element_with_a_huge_count_is_skipped() {
+    let positions: [[f32; 3]; 4] = [
+        [1.0, 1.0, 1.0],
+        [1.0, -1.0, -1.0],
+        [-1.0, 1.0, -1.0],
+        [-1.0, -1.0, 1.0],
+    ];
+    let faces: [[i32; 3]; 4] = [[0, 1, 2], [0, 3, 1], [0, 2, 3], [1, 3, 2]];
+    for format in ["ascii", "binary_little_endian", "binary_big_endian"] {
+        let mut bytes = format!(
+            "ply\nformat {format} 1.0\nelement vertex 4\nproperty float x\nproperty float y\n\
+             property float z\nelement nothing 1000000000000000000\nelement face 4\n\
+             property list uchar int vertex_indices\nend_header\n"
+        )
+        .into_bytes();
+        let little = format == "binary_little_endian";
+        let f32_bytes = |x: f32| {
+            if little {
+                x.to_le_bytes()
+            } else {
+                x.to_be_bytes()
+            }
+        };
+        let i32_bytes = |x: i32| {
+            if little {
+                x.to_le_bytes()
+            } else {
+                x.to_be_bytes()
+            }
+        };
+        for p in positions {
+            if format == "ascii" {
+                bytes.extend(format!("{} {} {}\n", p[0], p[1], p[2]).bytes());
+            } else {
+                p.iter().for_each(|&x| bytes.extend(f32_bytes(x)));
+            }
+        }
+        for f in faces {
+            if format == "ascii" {
+                bytes.extend(format!("3 {} {} {}\n", f[0], f[1], f[2]).bytes());
+            } else {
+                bytes.push(3);
+                f.iter().for_each(|&v| bytes.extend(i32_bytes(v)));
+            }
+        }
+        let read =
+            read_bytes(Path::new("tet.ply"), &bytes).unwrap_or_else(|e| panic!("{format}: {e}"));
+        assert_eq!(read.raw.positions.len(), 4, "{format}");
+        assert_eq!(read.raw.triangles.len(), 4, "{format}");
+        let outcome = oracle::check(Path::new("tet.ply"), &bytes);
+        assert!(
+            matches!(
+                outcome,
+                oracle::Outcome::Valid {
+                    vertices: 4,
+                    triangles: 4,
+                    ..
+                }
+            ),
+            "{format}: {outcome:?}"
+        );
+    }
+}
