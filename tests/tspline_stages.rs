@@ -90,11 +90,10 @@ fn spline_stages_agree_with_the_tmesh_and_with_each_other() {
     let iga = tsolid::io::iga::parse_iga(&out.iga).expect("parses");
     assert_eq!(iga.elements.len(), report.elements);
     assert_eq!(iga.nodes, control);
-}
 
-#[test]
-fn spline_stages_write_what_they_declare() {
-    let mut e = engine();
+    // Access declarations (same engine: one pipeline run per test binary). A re-run of a
+    // deterministic stage on unchanged input may leave its data identical.
+    let mut e = e;
     for id in [
         StageId::BuildTspline,
         StageId::ExtractBezier,
@@ -102,6 +101,10 @@ fn spline_stages_write_what_they_declare() {
     ] {
         let desc = tsolid::systems::desc(id);
         let (changed, _) = common::run_checked(&mut e, desc).expect("stage runs");
-        assert_eq!(changed, desc.writes, "{id}");
+        assert!(desc.writes.contains(changed), "{id} changed {changed:?}");
+        if id == StageId::ExtractBezier {
+            // Re-spawned entities: its data and the cleared qualities change.
+            assert_eq!(changed, desc.writes, "{id}");
+        }
     }
 }
