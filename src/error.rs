@@ -130,6 +130,9 @@ impl StageError {
                         | MappingError::CornerOutOfRange { .. }
                         | MappingError::RepeatedCorner { .. }
                 )
+                // The surface folds back within one boundary element at this ε (thin or
+                // spiky parts): a property of the input at the chosen tolerance.
+                | StageError::Quality(crate::quality::QualityError::DegenerateNormal { .. })
         )
     }
 }

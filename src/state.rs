@@ -45,13 +45,13 @@ use crate::profile::Profile;
 use crate::progress::NoProgress;
 use crate::quality::SmoothReport;
 use crate::report::InputInfo;
+use crate::resources::{BezierReport, QualityMesh, QualityStats, TSplineModel};
 use crate::resources::{
     Corners, CubeEdgePaths, CubeSurfaceMap, OctreeIndex, OctreeReport, PatchMap, Patches,
     Resources, SurfaceStats,
 };
-use crate::resources::{BezierReport, QualityMesh, QualityStats, TSplineModel};
-use crate::tspline::ExtractionStats;
 use crate::stage::{Diagnostic, StageId};
+use crate::tspline::ExtractionStats;
 use codec::CodecError;
 
 /// The first 8 bytes of every state file.

@@ -77,7 +77,8 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
             };
             let octree = index
                 .node_index(key)
-                .ok_or(missing("T-spline node without an octree node"))? as u32;
+                .ok_or(missing("T-spline node without an octree node"))?
+                as u32;
             if copy {
                 copy_of_original
                     .get(&octree)

@@ -29,9 +29,7 @@ pub const DESC: StageDesc = StageDesc {
     reads: Data::BEZIER,
     writes: Data::JACOBIANS,
     summary: "Gauss-point scaled Jacobians and the det J > 0 certificate per Bézier element",
-    config_changed: |a: &Config, b: &Config| {
-        a.jacobians != b.jacobians || a.spline != b.spline
-    },
+    config_changed: |a: &Config, b: &Config| a.jacobians != b.jacobians || a.spline != b.spline,
     run,
 };
 

@@ -197,6 +197,10 @@ fn rerun_from_every_stage_matches_a_fresh_build() {
         ("pillow", Some("pillow.kappa=0.3".into())),
         ("smooth", Some("smooth.omega=0.4".into())),
         ("optimize_quality", Some("optimize.max_sweeps=3".into())),
+        // The T-spline stages are off by default (spline.enabled): re-run unchanged.
+        ("build_tspline", None),
+        ("extract_bezier", None),
+        ("certify_jacobians", None),
     ];
     assert_eq!(sets.len(), tsolid::StageId::ALL.len());
     for (i, (stage, set)) in sets.iter().enumerate() {

@@ -14,7 +14,21 @@ const ALWAYS_BAD: [&str; 11] = [
 ];
 
 /// Further bad values per key (range ends, types); every numeric key must be listed.
-const BAD: [(&str, &[&str]); 5] = [
+const BAD: [(&str, &[&str]); 19] = [
+    ("jacobians.certificate_depth", &["7", "100", "1.5"]),
+    ("optimize.max_shrinks", &["31", "1.5"]),
+    ("optimize.max_sweeps", &["100001", "4294967296"]),
+    ("optimize.min_gain", &["1.5", "1e9"]),
+    ("optimize.node_steps", &["0", "101"]),
+    ("optimize.patience", &["0", "1001"]),
+    ("optimize.tolerance", &["1.5", "1e9"]),
+    ("optimize.trust_box", &["0", "1.5"]),
+    ("pillow.c", &["0", "1.5"]),
+    ("pillow.kappa", &["0", "1", "1.5"]),
+    ("pillow.max_shrink_rounds", &["61", "1.5"]),
+    ("smooth.floor", &["-1.5", "1.5"]),
+    ("smooth.iterations", &["100001", "1.5"]),
+    ("smooth.omega", &["0", "1.5"]),
     (
         "curves.max_refinement_rounds",
         &["33", "1000", "4294967296", "1.5"],
@@ -77,7 +91,8 @@ fn every_numeric_key_rejects_absurd_values_naming_the_parameter() {
             rejected += 1;
         }
     }
-    assert_eq!(rejected, 5 * ALWAYS_BAD.len() + 4 + 7 + 5 + 6 + 3);
+    let expected: usize = BAD.iter().map(|(_, e)| ALWAYS_BAD.len() + e.len()).sum();
+    assert_eq!(rejected, expected);
 }
 
 /// The values a direct field assignment can hold but `set` cannot express (NaN, ±inf) are

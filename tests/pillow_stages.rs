@@ -144,7 +144,8 @@ fn the_quality_stages_write_what_they_declare_and_rerun_alone() {
         let (changed, _) = common::run_checked(&mut e, desc).expect("stage runs");
         assert_eq!(changed, desc.writes, "{id}");
     }
-    // A smoothing parameter re-runs smoothing and optimisation only.
+    // A smoothing parameter re-runs smoothing and optimisation and what follows them only.
+    e.run_stale().expect("the rest of the pipeline runs");
     let before = e.profile().clone();
     let mut c = e.config().clone();
     c.smooth.omega = 0.4;
@@ -152,7 +153,13 @@ fn the_quality_stages_write_what_they_declare_and_rerun_alone() {
     e.run_stale().expect("runs");
     for id in tsolid::StageId::ALL {
         let ran = e.profile().stats(*id).runs - before.stats(*id).runs;
-        let expected = u64::from(matches!(id, StageId::Smooth | StageId::OptimizeQuality));
+        let expected = u64::from(matches!(
+            id,
+            StageId::Smooth
+                | StageId::OptimizeQuality
+                | StageId::ExtractBezier
+                | StageId::CertifyJacobians
+        ));
         assert_eq!(u64::from(ran), expected, "{id}");
     }
 }

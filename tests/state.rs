@@ -196,6 +196,10 @@ fn changes(saved: &Engine) -> Vec<(StageId, Change)> {
             StageId::OptimizeQuality,
             Change::Set("optimize.max_sweeps", "3".into()),
         ),
+        // Off by default (spline.enabled): an edit of what each reads.
+        (StageId::BuildTspline, Change::Edit(Data::PILLOW)),
+        (StageId::ExtractBezier, Change::Edit(Data::TSPLINE)),
+        (StageId::CertifyJacobians, Change::Edit(Data::BEZIER)),
     ]
 }
 
@@ -250,7 +254,8 @@ fn edit_then_run_stale_reruns_only_dependent_stages() {
         .collect();
     // relocate_interior, measure_error and pillow read NODE_PHYS; smooth and optimize_quality
     // follow pillow; nothing before re-runs.
-    assert_eq!(runs, [0, 0, 0, 0, 0, 0, 0, 1, 1, 1, 1, 1]);
+    // and the T-spline stages follow.
+    assert_eq!(runs, [0, 0, 0, 0, 0, 0, 0, 1, 1, 1, 1, 1, 1, 1, 1]);
     assert!(moved.is_finite());
 }
 

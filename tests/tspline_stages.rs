@@ -49,17 +49,33 @@ fn spline_stages_agree_with_the_tmesh_and_with_each_other() {
     let control: Vec<DVec3> = model
         .control_index
         .iter()
-        .map(|&i| world.get::<&ControlPoint>(qm.nodes[i as usize]).expect("cp").0)
+        .map(|&i| {
+            world
+                .get::<&ControlPoint>(qm.nodes[i as usize])
+                .expect("cp")
+                .0
+        })
         .collect();
     for (cell, op, geo, q) in world
-        .query::<(&BezierCell, &BezierOperator, &BezierGeometry, &BezierQuality)>()
+        .query::<(
+            &BezierCell,
+            &BezierOperator,
+            &BezierGeometry,
+            &BezierQuality,
+        )>()
         .iter()
     {
         n += 1;
         *per_element.entry(cell.element).or_default() += 1;
         assert_eq!(op.operator.len(), 64 * op.functions.len());
-        assert!((0..3).all(|a| cell.lo[a] < cell.hi[a]), "{cell:?}: empty box");
-        assert!(op.functions.windows(2).all(|w| w[0] < w[1]), "sorted, unique");
+        assert!(
+            (0..3).all(|a| cell.lo[a] < cell.hi[a]),
+            "{cell:?}: empty box"
+        );
+        assert!(
+            op.functions.windows(2).all(|w| w[0] < w[1]),
+            "sorted, unique"
+        );
         // B-spline → Bernstein coefficients are non-negative (kept by averaging).
         assert!(op.operator.iter().all(|&v| v >= -1e-12), "{cell:?}");
         // The stored rational form is the operator applied to the control points (w ≡ 1).
@@ -77,7 +93,11 @@ fn spline_stages_agree_with_the_tmesh_and_with_each_other() {
         assert!((0..=2).contains(&q.certificate));
     }
     assert_eq!(n, report.elements);
-    assert_eq!(per_element.len(), qm.hexes.len(), "every T-mesh element has Bézier cells");
+    assert_eq!(
+        per_element.len(),
+        qm.hexes.len(),
+        "every T-mesh element has Bézier cells"
+    );
     assert_eq!(
         report.certified_positive + report.not_certified + report.proven_inverted,
         report.elements
@@ -86,7 +106,9 @@ fn spline_stages_agree_with_the_tmesh_and_with_each_other() {
     assert_eq!(hist as usize, report.elements);
 
     // The .iga file reads back with the same elements and control points.
-    let out = tsolid::io::spline_outputs(&e).expect("outputs").expect("spline ran");
+    let out = tsolid::io::spline_outputs(&e)
+        .expect("outputs")
+        .expect("spline ran");
     let iga = tsolid::io::iga::parse_iga(&out.iga).expect("parses");
     assert_eq!(iga.elements.len(), report.elements);
     assert_eq!(iga.nodes, control);

@@ -39,7 +39,12 @@ pub fn spline_outputs(engine: &Engine) -> Result<Option<SplineOutputs>, Error> {
     };
     let world = engine.world();
     let mut cells: Vec<(BezierCell, BezierOperator, BezierGeometry, BezierQuality)> = world
-        .query::<(&BezierCell, &BezierOperator, &BezierGeometry, &BezierQuality)>()
+        .query::<(
+            &BezierCell,
+            &BezierOperator,
+            &BezierGeometry,
+            &BezierQuality,
+        )>()
         .iter()
         .map(|(c, o, g, q)| (*c, o.clone(), g.clone(), *q))
         .collect();

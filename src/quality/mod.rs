@@ -219,7 +219,10 @@ pub enum QualityError {
         face: u8,
     },
     /// The incident boundary face normals of a node cancel (no inward direction).
-    #[error("boundary node {node} has no inward direction (|Σ n| = {norm:e})")]
+    #[error(
+        "boundary node {node} has no inward direction (|Σ n| = {norm:e}): the surface folds \
+         back within one boundary element; try a smaller --eps or other --corners"
+    )]
     DegenerateNormal {
         /// Node.
         node: u32,

@@ -108,8 +108,8 @@ impl OptimizeConfig {
         check(
             "optimize.tolerance",
             self.tolerance,
-            self.tolerance >= 0.0,
-            "tolerance >= 0",
+            (0.0..=1.0).contains(&self.tolerance),
+            "0 <= tolerance <= 1",
         )?;
         check(
             "optimize.trust_box",
@@ -120,8 +120,26 @@ impl OptimizeConfig {
         check(
             "optimize.min_gain",
             self.min_gain,
-            self.min_gain >= 0.0,
-            "min_gain >= 0",
+            (0.0..=1.0).contains(&self.min_gain),
+            "0 <= min_gain <= 1",
+        )?;
+        check(
+            "optimize.max_sweeps",
+            f64::from(self.max_sweeps),
+            self.max_sweeps <= 100_000,
+            "at most 100000",
+        )?;
+        check(
+            "optimize.node_steps",
+            f64::from(self.node_steps),
+            (1..=100).contains(&self.node_steps),
+            "1 <= node_steps <= 100",
+        )?;
+        check(
+            "optimize.patience",
+            f64::from(self.patience),
+            (1..=1000).contains(&self.patience),
+            "1 <= patience <= 1000",
         )?;
         check(
             "optimize.max_shrinks",

@@ -76,7 +76,12 @@ impl PillowConfig {
             self.kappa > 0.0 && self.kappa < 1.0,
             "0 < kappa < 1",
         )?;
-        check("pillow.c", self.c, self.c > 0.0, "c > 0")?;
+        check(
+            "pillow.c",
+            self.c,
+            self.c > 0.0 && self.c <= 1.0,
+            "0 < c <= 1 (cube parameter units)",
+        )?;
         check(
             "pillow.max_shrink_rounds",
             f64::from(self.max_shrink_rounds),

@@ -33,7 +33,7 @@ pub struct SmoothConfig {
     /// (damped Jacobi; 1.0 oscillates on graded meshes). Range (0, 1].
     pub omega: f64,
     /// Quality floor of the acceptance rule (module docs). Default 0.3 (the goal for
-    /// the worst scaled Jacobian). Range [-1, 1].
+    /// the worst scaled Jacobian). Range [0, 1].
     pub floor: f64,
 }
 
@@ -58,8 +58,8 @@ impl SmoothConfig {
         check(
             "smooth.floor",
             self.floor,
-            (-1.0..=1.0).contains(&self.floor),
-            "-1 <= floor <= 1",
+            (0.0..=1.0).contains(&self.floor),
+            "0 <= floor <= 1",
         )?;
         check(
             "smooth.iterations",

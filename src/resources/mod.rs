@@ -18,9 +18,9 @@ mod tspline_model;
 pub use octree_index::{NodesByKind, OctreeIndex, OctreeReport, RefinementSummary};
 pub use quality_mesh::{is_constrained, PillowSummary, QualityMesh, QualityStats};
 pub use radial_map::{RadialMap, RadialShape};
-pub use tspline_model::{BezierReport, TSplineModel};
 pub use surface_map::{CubeSurfaceMap, SurfaceSample};
 pub use surface_stats::SurfaceStats;
+pub use tspline_model::{BezierReport, TSplineModel};
 
 use std::sync::Arc;
 
