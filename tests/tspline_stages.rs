@@ -15,6 +15,10 @@ fn engine() -> Engine {
     c.optimize.max_sweeps = 3;
     c.jacobians.certificate_depth = 0;
     c.spline.enabled = true;
+    // A coarse adaptive octree (levels 2–3, with T-junctions) keeps the test short: the spline
+    // stages are slow at the default ε (README "Status").
+    c.refine.min_level = 2;
+    c.refine.max_level = 3;
     let mut e = Engine::new(common::load("paper/duck_319.obj"), c).expect("valid config");
     e.run().expect("pipeline runs");
     e
