@@ -115,6 +115,11 @@ pub enum StageError {
 }
 
 impl StageError {
+    /// [`StageError::Missing`] for `what`.
+    pub fn missing(what: &'static str) -> StageError {
+        StageError::Missing { what }
+    }
+
     /// Whether the failure is the input's fault, or a resource limit this input exceeds
     /// under a valid configuration (CLI exit code 1): input defects, a mesh too coarse for
     /// eight corners, a corner override the mesh cannot honour, and the element budget.

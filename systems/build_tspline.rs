@@ -31,10 +31,6 @@ pub const DESC: StageDesc = StageDesc {
     run,
 };
 
-fn missing(what: &'static str) -> StageError {
-    StageError::Missing { what }
-}
-
 fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
     if !ctx.config.spline.enabled {
         ctx.res.tspline = None;
@@ -44,12 +40,12 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
         .res
         .octree_index
         .as_ref()
-        .ok_or(missing("octree_index"))?;
+        .ok_or(StageError::missing("octree_index"))?;
     let qm = ctx
         .res
         .quality_mesh
         .as_ref()
-        .ok_or(missing("quality_mesh"))?;
+        .ok_or(StageError::missing("quality_mesh"))?;
     let leaves: Vec<(u32, [u32; 3])> = index
         .leaves
         .iter()
@@ -77,13 +73,15 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
             };
             let octree = index
                 .node_index(key)
-                .ok_or(missing("T-spline node without an octree node"))?
+                .ok_or(StageError::missing("T-spline node without an octree node"))?
                 as u32;
             if copy {
                 copy_of_original
                     .get(&octree)
                     .copied()
-                    .ok_or(missing("T-spline slab node without a pillow copy"))
+                    .ok_or(StageError::missing(
+                        "T-spline slab node without a pillow copy",
+                    ))
             } else {
                 Ok(octree)
             }

@@ -43,18 +43,7 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
         .world
         .query::<(Entity, &BezierCell, &BezierGeometry)>()
         .iter()
-        .map(|(e, c, g)| {
-            (
-                c.order,
-                e,
-                c.reconciled,
-                RationalBezier {
-                    degrees: [3, 3, 3],
-                    weights: g.weights.clone(),
-                    weighted_points: g.weighted_points.clone(),
-                },
-            )
-        })
+        .map(|(e, c, g)| (c.order, e, c.reconciled, g.to_rational()))
         .collect();
     cells.sort_unstable_by_key(|c| c.0);
     let results = par::map(&cells, |(_, _, _, b)| {

@@ -10,11 +10,10 @@
 //! T-mesh nodes and weights 1. A re-run replaces the previous Bézier entities.
 //! Cost: O(Bézier elements · IEN · 64), parallel per element.
 
-use glam::DVec3;
 use hecs::Entity;
 
 use crate::access::Data;
-use crate::components::{BezierCell, BezierGeometry, BezierOperator, ControlPoint};
+use crate::components::{BezierCell, BezierGeometry, BezierOperator};
 use crate::config::Config;
 use crate::error::StageError;
 use crate::stage::{Ctx, StageDesc, StageId, StageKind, StageReport};
@@ -48,10 +47,6 @@ fn nonzero_rows(functions: Vec<u32>, operator: Vec<f64>) -> BezierOperator {
     out
 }
 
-fn missing(what: &'static str) -> StageError {
-    StageError::Missing { what }
-}
-
 fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
     let world = &mut *ctx.world;
     let old: Vec<Entity> = world
@@ -60,29 +55,28 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
         .map(|(e, _)| e)
         .collect();
     for e in old {
-        world.despawn(e).map_err(|_| missing("Bézier entity"))?;
+        world
+            .despawn(e)
+            .map_err(|_| StageError::missing("Bézier entity"))?;
     }
     if !ctx.config.spline.enabled {
         ctx.res.extraction_stats = None;
         ctx.res.bezier_report = None;
         return Ok(super::spline_disabled());
     }
-    let model = ctx.res.tspline.as_ref().ok_or(missing("tspline"))?;
+    let model = ctx
+        .res
+        .tspline
+        .as_ref()
+        .ok_or(StageError::missing("tspline"))?;
     let qm = ctx
         .res
         .quality_mesh
         .as_ref()
-        .ok_or(missing("quality_mesh"))?;
-    let control: Vec<DVec3> = model
-        .control_index
-        .iter()
-        .map(|&i| {
-            qm.nodes
-                .get(i as usize)
-                .and_then(|&e| world.get::<&ControlPoint>(e).ok().map(|c| c.0))
-                .ok_or(missing("control point"))
-        })
-        .collect::<Result<_, _>>()?;
+        .ok_or(StageError::missing("quality_mesh"))?;
+    let control = model
+        .control_points(world, qm)
+        .ok_or(StageError::missing("control point"))?;
     let weights = vec![1.0; control.len()];
     let extraction = extract(&model.topology, &control, &weights)?;
     let n = extraction.elements.len();

@@ -90,17 +90,13 @@ fn copy_chart(key: [u32; 3], h: f64) -> NodeChart {
     }
 }
 
-fn missing(what: &'static str) -> StageError {
-    StageError::Missing { what }
-}
-
 fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
     let cfg = &ctx.config.pillow;
     let index = ctx
         .res
         .octree_index
         .as_ref()
-        .ok_or(missing("octree_index"))?;
+        .ok_or(StageError::missing("octree_index"))?;
     let world = &mut *ctx.world;
 
     // A re-run replaces the previous layer.
@@ -112,7 +108,9 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
         .collect();
     let had_layer = !old.is_empty();
     for e in old {
-        world.despawn(e).map_err(|_| missing("pillow entity"))?;
+        world
+            .despawn(e)
+            .map_err(|_| StageError::missing("pillow entity"))?;
     }
     if had_layer {
         for &e in &index.node_entities {
@@ -127,13 +125,20 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
         .enumerate()
         .map(|(i, &e)| (e, i as u32))
         .collect();
-    let id = |e: Entity| dense.get(&e).copied().ok_or(missing("octree node"));
+    let id = |e: Entity| {
+        dense
+            .get(&e)
+            .copied()
+            .ok_or(StageError::missing("octree node"))
+    };
     let mut positions = Vec::with_capacity(index.node_entities.len());
     let mut keys = Vec::with_capacity(index.node_entities.len());
     let mut kinds = Vec::with_capacity(index.node_entities.len());
     for &e in &index.node_entities {
         let mut q = world.query_one::<(&PhysCoord, &NodeKey, &NodeKind)>(e);
-        let (p, k, kind) = q.get().map_err(|_| missing("node components"))?;
+        let (p, k, kind) = q
+            .get()
+            .map_err(|_| StageError::missing("node components"))?;
         positions.push(p.0);
         keys.push(k.0);
         kinds.push(*kind);
@@ -144,7 +149,9 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
     let mut boundary_face_entities = Vec::new();
     for (e, (&entity, leaf)) in index.element_entities.iter().zip(&index.leaves).enumerate() {
         let mut q = world.query_one::<(&ElementNodes, &ElementHanging)>(entity);
-        let (nodes, hang) = q.get().map_err(|_| missing("element components"))?;
+        let (nodes, hang) = q
+            .get()
+            .map_err(|_| StageError::missing("element components"))?;
         let mut corners = [0u32; 8];
         for (c, &n) in corners.iter_mut().zip(&nodes.0) {
             *c = id(n)?;
@@ -181,7 +188,12 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
                 hex: e as u32,
                 face: f.index() as u8,
             });
-            boundary_face_entities.push((index.face(cell).ok_or(missing("boundary face"))?, size));
+            boundary_face_entities.push((
+                index
+                    .face(cell)
+                    .ok_or(StageError::missing("boundary face"))?,
+                size,
+            ));
         }
     }
     let n_old = positions.len();
@@ -215,7 +227,7 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
         by_kind.add(kind);
         world
             .insert(e, (PillowPos(result.mesh.positions[i]), PillowedKind(kind)))
-            .map_err(|_| missing("octree node"))?;
+            .map_err(|_| StageError::missing("octree node"))?;
     }
     let copy_kinds: Vec<NodeKind> = result
         .copy_of

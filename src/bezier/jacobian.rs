@@ -233,6 +233,15 @@ impl CertificateClass {
             CertificateClass::ProvenInverted => 2,
         }
     }
+
+    /// The class of a [`CertificateClass::code`] (unknown codes: not certified).
+    pub fn from_code(code: i32) -> CertificateClass {
+        match code {
+            0 => CertificateClass::CertifiedPositive,
+            2 => CertificateClass::ProvenInverted,
+            _ => CertificateClass::NotCertified,
+        }
+    }
 }
 
 /// The certificate of one element with the numbers behind it.

@@ -46,6 +46,17 @@ pub struct BezierGeometry {
     pub weighted_points: Vec<DVec3>,
 }
 
+impl BezierGeometry {
+    /// The tricubic rational Bézier element of these weights and points.
+    pub fn to_rational(&self) -> crate::bezier::RationalBezier {
+        crate::bezier::RationalBezier {
+            degrees: [3, 3, 3],
+            weights: self.weights.clone(),
+            weighted_points: self.weighted_points.clone(),
+        }
+    }
+}
+
 /// Jacobian quality of a Bézier element (Eq. 12, formats.md §4).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct BezierQuality {

@@ -1,22 +1,12 @@
 //! The T-spline outputs of a finished run: `bezier.vtu` (formats.md §1–§3) and `tspline.iga`
 //! (formats.md §6), in the extraction order of the Bézier elements.
 
-use glam::DVec3;
-
 use super::iga::{write_iga, IgaElement, IgaVolume};
 use crate::bezier::vtk::{bezier_grid, BezierCellData, VtkError};
 use crate::bezier::{CertificateClass, RationalBezier};
-use crate::components::{BezierCell, BezierGeometry, BezierOperator, BezierQuality, ControlPoint};
+use crate::components::{BezierCell, BezierGeometry, BezierOperator, BezierQuality};
 use crate::engine::Engine;
 use crate::error::Error;
-
-fn class_of(code: i32) -> CertificateClass {
-    match code {
-        0 => CertificateClass::CertifiedPositive,
-        2 => CertificateClass::ProvenInverted,
-        _ => CertificateClass::NotCertified,
-    }
-}
 
 /// The T-spline output files of a run.
 #[derive(Debug, Clone, PartialEq)]
@@ -49,19 +39,12 @@ pub fn spline_outputs(engine: &Engine) -> Result<Option<SplineOutputs>, Error> {
         .map(|(c, o, g, q)| (*c, o.clone(), g.clone(), *q))
         .collect();
     cells.sort_unstable_by_key(|c| c.0.order);
-    let elements: Vec<RationalBezier> = cells
-        .iter()
-        .map(|(_, _, g, _)| RationalBezier {
-            degrees: [3, 3, 3],
-            weights: g.weights.clone(),
-            weighted_points: g.weighted_points.clone(),
-        })
-        .collect();
+    let elements: Vec<RationalBezier> = cells.iter().map(|(_, _, g, _)| g.to_rational()).collect();
     let data: Vec<BezierCellData> = cells
         .iter()
         .map(|(c, _, _, q)| BezierCellData {
             scaled_jacobian_min: q.gauss_min,
-            certificate: class_of(q.certificate),
+            certificate: CertificateClass::from_code(q.certificate),
             parent_element: c.element as i32,
             irregular_zone: c.reconciled,
         })
@@ -69,18 +52,10 @@ pub fn spline_outputs(engine: &Engine) -> Result<Option<SplineOutputs>, Error> {
     let bezier_vtu = bezier_grid(&elements, &data)
         .map(|grid| grid.to_xml())
         .map_err(|e: VtkError| e.to_string());
-    let mut nodes: Vec<DVec3> = Vec::with_capacity(model.control_index.len());
-    for &i in &model.control_index {
-        let p = qm
-            .nodes
-            .get(i as usize)
-            .and_then(|&e| world.get::<&ControlPoint>(e).ok().map(|c| c.0))
-            .ok_or(Error::Output {
-                what: "tspline.iga",
-                message: format!("control point of node {i} missing"),
-            })?;
-        nodes.push(p);
-    }
+    let nodes = model.control_points(world, qm).ok_or(Error::Output {
+        what: "tspline.iga",
+        message: "a control point is missing".into(),
+    })?;
     let volume = IgaVolume {
         weights: vec![1.0; nodes.len()],
         nodes,

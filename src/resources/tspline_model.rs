@@ -18,6 +18,27 @@ pub struct TSplineModel {
     pub summary: TopologySummary,
 }
 
+impl TSplineModel {
+    /// The control point of every topology node (`ControlPoint` of its T-mesh node), `None`
+    /// while one is missing.
+    pub fn control_points(
+        &self,
+        world: &hecs::World,
+        qm: &crate::resources::QualityMesh,
+    ) -> Option<Vec<glam::DVec3>> {
+        self.control_index
+            .iter()
+            .map(|&i| {
+                let e = *qm.nodes.get(i as usize)?;
+                world
+                    .get::<&crate::components::ControlPoint>(e)
+                    .ok()
+                    .map(|c| c.0)
+            })
+            .collect()
+    }
+}
+
 impl Fingerprint for TSplineModel {
     fn fingerprint(&self, h: &mut Fingerprinter) {
         self.topology.fingerprint(h);
