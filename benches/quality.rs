@@ -4,8 +4,8 @@
 use glam::DVec3;
 use tsolid::quality::pillow::conforming_boundary_faces;
 use tsolid::quality::{
-    optimize, pillow, smooth, FixedNodes, HexMesh, OptimizeConfig, PillowConfig, QualityTopology,
-    SmoothConfig,
+    optimize, pillow, smooth, untangle, FixedNodes, HexMesh, OptimizeConfig, PillowConfig,
+    QualityTopology, SmoothConfig, UntangleConfig,
 };
 
 fn main() {
@@ -24,6 +24,11 @@ fn pool(threads: usize) -> rayon::ThreadPool {
 /// The pillowed N³ grid with interior nodes perturbed by ±0.3 h (fixed seed), its topology
 /// and a constraint fixing the outer boundary.
 fn perturbed() -> (QualityTopology, Vec<DVec3>, FixedNodes) {
+    perturbed_by(0.3)
+}
+
+/// [`perturbed`] with perturbation `amp · h`.
+fn perturbed_by(amp: f64) -> (QualityTopology, Vec<DVec3>, FixedNodes) {
     let mesh = HexMesh::grid(N, 1.0);
     let boundary = conforming_boundary_faces(&mesh.hexes);
     let r = pillow(&mesh, &boundary, &PillowConfig::paper_defaults()).expect("pillows");
@@ -39,7 +44,7 @@ fn perturbed() -> (QualityTopology, Vec<DVec3>, FixedNodes) {
     let mut pos = r.mesh.positions.clone();
     let fixed: Vec<bool> = (0..pos.len()).map(|i| i >= n_old).collect();
     for p in pos.iter_mut().take(n_old) {
-        *p += 0.3 * DVec3::new(rnd(), rnd(), rnd());
+        *p += amp * DVec3::new(rnd(), rnd(), rnd());
     }
     (topo, pos, FixedNodes(fixed))
 }
@@ -101,4 +106,21 @@ fn build_topology() -> QualityTopology {
     let boundary = conforming_boundary_faces(&mesh.hexes);
     let r = pillow(&mesh, &boundary, &PillowConfig::paper_defaults()).expect("pillows");
     QualityTopology::from_mesh(divan::black_box(&r.mesh)).expect("valid")
+}
+
+/// Global untangling of the grid perturbed by ±0.7 h (thousands of inverted elements) until
+/// no element is inverted.
+#[divan::bench(args = [1, 2], sample_count = 3)]
+fn untangle_tangled_grid(bencher: divan::Bencher, threads: usize) {
+    let (topo, pos, fixed) = perturbed_by(0.7);
+    let pool = pool(threads);
+    bencher
+        .with_inputs(|| pos.clone())
+        .bench_local_values(|mut p| {
+            let r = pool
+                .install(|| untangle(&topo, &mut p, &fixed, &UntangleConfig::paper_defaults()))
+                .expect("untangles");
+            assert_eq!(r.after.negative, 0, "{:?}", r.negative_per_round);
+            r
+        });
 }

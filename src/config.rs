@@ -6,7 +6,7 @@
 
 use serde::{Deserialize, Serialize};
 
-pub use crate::quality::{OptimizeConfig, PillowConfig, SmoothConfig};
+pub use crate::quality::{OptimizeConfig, PillowConfig, SmoothConfig, UntangleConfig};
 
 /// The quality kernels validate their own configs; their range errors become
 /// [`ConfigError::OutOfRange`] naming the same `section.key`.
@@ -52,6 +52,9 @@ pub struct Config {
     /// Smoothing (`smooth`, §3.3).
     #[serde(default = "SmoothConfig::paper_defaults")]
     pub smooth: SmoothConfig,
+    /// Global untangling before the per-node optimisation (`optimize_quality`).
+    #[serde(default = "UntangleConfig::paper_defaults")]
+    pub untangle: UntangleConfig,
     /// Worst-Jacobian optimisation (`optimize_quality`, §3.3 Eq. 4).
     #[serde(default = "OptimizeConfig::paper_defaults")]
     pub optimize: OptimizeConfig,
@@ -122,6 +125,7 @@ impl Config {
             refine: RefineConfig::paper_defaults(),
             pillow: PillowConfig::paper_defaults(),
             smooth: SmoothConfig::paper_defaults(),
+            untangle: UntangleConfig::paper_defaults(),
             optimize: OptimizeConfig::paper_defaults(),
             spline: SplineConfig::paper_defaults(),
             jacobians: JacobiansConfig::paper_defaults(),
@@ -136,6 +140,7 @@ impl Config {
         self.refine.validate()?;
         self.pillow.validate().map_err(quality_config)?;
         self.smooth.validate().map_err(quality_config)?;
+        self.untangle.validate().map_err(quality_config)?;
         self.optimize.validate().map_err(quality_config)?;
         self.jacobians.validate()
     }

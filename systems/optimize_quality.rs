@@ -1,9 +1,11 @@
 //! Worst-scaled-Jacobian optimisation of the pillowed T-mesh (paper §3.3, Eq. 3–4, Fig. 10).
 //!
 //! Reads: `PILLOW`, `SMOOTH_POS`, `SURFACE_MAP`, config
-//! `optimize`. Writes: `CONTROL_POINTS` (component `ControlPoint` on every node, resource
+//! `untangle`, `optimize`. Writes: `CONTROL_POINTS` (component `ControlPoint` on every node, resource
 //! `quality_report`). For each node the position maximising the worst corner scaled
-//! Jacobian over its adjacent virtual hexes (an element with an edge T-junction counts as 2,
+//! Jacobian over its adjacent virtual hexes, after a global untangling phase
+//! (`quality::untangle`: regularised shape energy over all interior nodes at once, L-BFGS,
+//! which the per-node LP cannot replace on regionally folded octrees) (an element with an edge T-junction counts as 2,
 //! with a face T-junction as 4) by an exact small LP per node (`quality::optimize`: the corner
 //! determinants are affine in the node position), over the colour classes of a deterministic
 //! graph colouring (parallel within a class, Gauss–Seidel between classes), until the worst
@@ -28,8 +30,8 @@ pub const DESC: StageDesc = StageDesc {
         .union(Data::SMOOTH_POS)
         .union(Data::SURFACE_MAP),
     writes: Data::CONTROL_POINTS,
-    summary: "per-node LP maximising the worst scaled Jacobian, virtual hexes at T-junctions",
-    config_changed: |a: &Config, b: &Config| a.optimize != b.optimize,
+    summary: "global untangling (L-BFGS), then per-node LP maximising the worst scaled Jacobian over virtual hexes",
+    config_changed: |a: &Config, b: &Config| a.optimize != b.optimize || a.untangle != b.untangle,
     run,
 };
 
@@ -45,6 +47,7 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
     })?;
     let mut pos = gather::<SmoothPos>(ctx.world, &qm.nodes, |p| p.0)?;
     let constraint = SurfaceConstraint::new(map.as_ref(), &qm.charts);
+    let untangle = quality::untangle(&qm.topology, &mut pos, &constraint, &ctx.config.untangle)?;
     let report = quality::optimize(&qm.topology, &mut pos, &constraint, &ctx.config.optimize)?;
     let mut diagnostics = Vec::new();
     if report.after.negative > 0 {
@@ -62,6 +65,7 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
     let stats = QualityStats {
         pillow: qm.summary.clone(),
         smooth,
+        untangle,
         optimize: report,
     };
     scatter(ctx.world, &nodes, &pos, ControlPoint)?;

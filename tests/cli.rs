@@ -137,6 +137,7 @@ fn build_duck(out: &std::path::Path, extra: &[&str]) {
         .arg(common::data_path("meshes/paper/duck_319.obj"))
         // A short optimiser run: these tests are about the workflow, not quality.
         .args(["--set", "optimize.max_sweeps=4"])
+        .args(["--set", "untangle.max_rounds=3"])
         .args(extra)
         .output()
         .expect("binary runs");
@@ -196,7 +197,7 @@ fn rerun_from_every_stage_matches_a_fresh_build() {
         ("measure_error", None),
         ("pillow", Some("pillow.kappa=0.3".into())),
         ("smooth", Some("smooth.omega=0.4".into())),
-        ("optimize_quality", Some("optimize.max_sweeps=3".into())),
+        ("optimize_quality", Some("untangle.max_rounds=2".into())),
         // The T-spline stages are off by default (spline.enabled): re-run unchanged.
         ("build_tspline", None),
         ("extract_bezier", None),

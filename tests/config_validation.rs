@@ -14,7 +14,16 @@ const ALWAYS_BAD: [&str; 11] = [
 ];
 
 /// Further bad values per key (range ends, types); every numeric key must be listed.
-const BAD: [(&str, &[&str]); 19] = [
+const BAD: [(&str, &[&str]); 28] = [
+    ("untangle.max_rounds", &["10001", "1.5"]),
+    ("untangle.iterations", &["0", "100001"]),
+    ("untangle.theta", &["1", "1.5"]),
+    ("untangle.tolerance", &["1.5", "1e9"]),
+    ("untangle.boundary_step", &["0", "1.5"]),
+    ("untangle.global_rounds", &["10001", "1.5"]),
+    ("untangle.rings", &["0", "101"]),
+    ("untangle.polish_rounds", &["10001", "1.5"]),
+    ("untangle.patience", &["0", "10001"]),
     ("jacobians.certificate_depth", &["7", "100", "1.5"]),
     ("optimize.max_shrinks", &["31", "1.5"]),
     ("optimize.max_sweeps", &["100001", "4294967296"]),

@@ -39,8 +39,9 @@ fn run(rel: &str, snap: f64, scale: f64, shift: f64) -> Run {
         InputMesh::from_raw(raw).unwrap_or_else(|e| panic!("{rel} ×{scale} +{shift}: {e}"));
     let diagonal = mesh.diagonal();
     let mut engine = Engine::new(mesh, Config::paper_defaults()).expect("valid config");
+    // Only the mapping and the octree are compared: the quality stages are not needed.
     engine
-        .run()
+        .run_until(tsolid::StageId::MeasureError)
         .unwrap_or_else(|e| panic!("{rel} ×{scale} +{shift}: {e}"));
     let res = engine.resources();
     let mapping = serde_json::to_value(&res.patch_map.as_ref().expect("map written").report)

@@ -12,6 +12,7 @@ use tsolid::{Config, Engine, StageId};
 fn config(sweeps: u32) -> Config {
     let mut c = Config::paper_defaults();
     c.optimize.max_sweeps = sweeps;
+    c.untangle.max_rounds = 3;
     c
 }
 
@@ -122,6 +123,8 @@ fn pillowed_structure_on_real_meshes() {
             worst <= 1e-9,
             "{rel}: a boundary node is {worst:e} diagonals off"
         );
+        // Untangling never adds inverted elements; optimisation never lowers the worst.
+        assert!(q_negative_ok(&e), "{rel}");
         // Quality never gets worse than where pillowing left it.
         let q = e.resources().quality_report.as_ref().expect("optimised");
         assert!(q.optimize.after.worst >= q.optimize.before.worst, "{rel}");
@@ -190,4 +193,42 @@ fn control_points_are_identical_for_one_and_two_threads() {
             .collect::<Vec<_>>()
     };
     assert_eq!(points(1), points(2));
+}
+
+/// The default untangling + optimisation on two paper-sized meshes: duck_319's octree has 364
+/// inverted elements after smoothing, egea_4500's 20; both end with none (measured worst:
+/// duck 0.184, egea 0.236; the paper's Table 1 reaches 0.01–0.08).
+#[test]
+fn default_quality_pipeline_untangles_paper_meshes() {
+    for (rel, goal) in [("paper/duck_319.obj", 0.15), ("paper/egea_4500.obj", 0.2)] {
+        let e = run(rel, Config::paper_defaults());
+        let q = e.resources().quality_report.as_ref().expect("optimised");
+        assert!(
+            q.untangle.before.negative > 0,
+            "{rel}: {:?}",
+            q.untangle.before
+        );
+        assert!(
+            q.untangle.after.negative < q.untangle.before.negative,
+            "{rel}: {:?}",
+            q.untangle
+        );
+        assert_eq!(
+            q.optimize.after.negative, 0,
+            "{rel}: {:?}",
+            q.optimize.after
+        );
+        assert!(
+            q.optimize.after.worst >= goal,
+            "{rel}: {:?}",
+            q.optimize.after
+        );
+        // The optimiser starts where untangling ended.
+        assert_eq!(q.optimize.before, q.untangle.after, "{rel}");
+    }
+}
+
+fn q_negative_ok(e: &Engine) -> bool {
+    let q = e.resources().quality_report.as_ref().expect("optimised");
+    q.untangle.after.negative <= q.untangle.before.negative && q.optimize.before == q.untangle.after
 }

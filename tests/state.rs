@@ -153,6 +153,7 @@ fn a_partial_run_resumes_where_it_stopped() {
 fn test_config() -> Config {
     let mut config = Config::paper_defaults();
     config.optimize.max_sweeps = 4;
+    config.untangle.max_rounds = 3;
     config
 }
 
@@ -194,7 +195,7 @@ fn changes(saved: &Engine) -> Vec<(StageId, Change)> {
         (StageId::Smooth, Change::Set("smooth.omega", "0.4".into())),
         (
             StageId::OptimizeQuality,
-            Change::Set("optimize.max_sweeps", "3".into()),
+            Change::Set("untangle.max_rounds", "2".into()),
         ),
         // Off by default (spline.enabled): an edit of what each reads.
         (StageId::BuildTspline, Change::Edit(Data::PILLOW)),

@@ -13,6 +13,7 @@ use tsolid::{Config, Engine, StageId};
 fn engine() -> Engine {
     let mut c = Config::paper_defaults();
     c.optimize.max_sweeps = 3;
+    c.untangle.max_rounds = 3;
     c.jacobians.certificate_depth = 0;
     c.spline.enabled = true;
     // A coarse adaptive octree (levels 2–3, with T-junctions) keeps the test short: the spline

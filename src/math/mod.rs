@@ -5,4 +5,5 @@ pub mod bspline;
 pub mod cube;
 pub mod hex;
 pub mod jacobian;
+pub mod lbfgs;
 pub mod lp;

@@ -38,6 +38,7 @@ pub mod optimize;
 pub mod pillow;
 pub mod smooth;
 pub mod surface;
+pub mod untangle;
 pub mod virtual_hex;
 
 use glam::{DMat3, DVec3};
@@ -45,6 +46,7 @@ use glam::{DMat3, DVec3};
 pub use optimize::{optimize, LpModel, OptimizeConfig, OptimizeReport};
 pub use pillow::{pillow, BoundaryFace, PillowConfig, PillowEdge, PillowResult};
 pub use smooth::{smooth, SmoothConfig, SmoothReport};
+pub use untangle::{untangle, UntangleConfig, UntangleReport};
 pub use virtual_hex::{ElementHanging, QualityTopology, VirtualHexes};
 
 /// A hexahedral T-mesh on dense arrays.
@@ -140,6 +142,19 @@ pub trait NodeConstraint: Sync {
     fn project(&self, node: u32, from: DVec3, to: DVec3) -> Option<DVec3> {
         let _ = (node, from);
         Some(to)
+    }
+    /// The surface parameters (`dofs()` of them, the rest 0) of a `Surface`/`Curve` node at
+    /// `pos` on the surface, if the constraint has a parametrisation. Default: none (the
+    /// untangler then moves the node in its tangent frame and projects).
+    fn param(&self, node: u32, pos: DVec3) -> Option<[f64; 2]> {
+        let _ = (node, pos);
+        None
+    }
+    /// The surface point of node `node` at parameters `t` (from [`NodeConstraint::param`])
+    /// and its derivatives with respect to them.
+    fn eval_param(&self, node: u32, t: [f64; 2]) -> Option<(DVec3, [DVec3; 2])> {
+        let _ = (node, t);
+        None
     }
 }
 

@@ -31,7 +31,14 @@
 //! nothing in its neighbourhood moved since its last failed attempt (its LP would be the
 //! same). Sweeps repeat until no node moves, or the mesh is untangled (worst > 0) and the
 //! worst element quality improved by less than [`OptimizeConfig::tolerance`] over the last
-//! [`OptimizeConfig::patience`] sweeps, or [`OptimizeConfig::max_sweeps`].
+//! [`OptimizeConfig::patience`] sweeps, or [`OptimizeConfig::max_sweeps`]. (A tangled mesh
+//! is exempt from the tolerance stop: on bunny_4833 the untangler's remainder of 10 inverted
+//! elements went to 0 in 39 sweeps, but stopping after 3 flat sweeps left 8.)
+//!
+//! Guard: a move is rejected (and the box halved) if it turns a corner that was positive
+//! into a non-positive one, so the optimiser never adds inverted corners to what the
+//! untangler left (without it, the max–min of a tangled neighbourhood traded positive
+//! corners for the worst one: fish_2674 went from 57 to 2,039 inverted elements).
 
 use glam::DVec3;
 
@@ -201,8 +208,12 @@ fn node_step<C: NodeConstraint + ?Sized>(
     let (mut len_sum, mut len_count) = (0.0, 0u32);
     // The current local worst (equal to `topo.local_worst(pos, node, x0)`: same corners).
     let mut before = f64::INFINITY;
+    // Which dependent corners are positive now (in visiting order): a move may not invert one.
+    let mut positive: Vec<bool> = Vec::new();
     topo.for_each_dependent_corner(pos, node, x0, |e, beta| {
-        before = before.min(scaled_from_edges(e[0], e[1], e[2]));
+        let q = scaled_from_edges(e[0], e[1], e[2]);
+        before = before.min(q);
+        positive.push(q > 0.0);
         let (g, h) = corner_affine(e, beta);
         let lens = e.map(DVec3::length);
         for i in 0..3 {
@@ -277,7 +288,19 @@ fn node_step<C: NodeConstraint + ?Sized>(
             constraint.project(node, x0, x0 + d)
         };
         if let Some(x) = x.filter(|x| x.is_finite() && *x != x0) {
-            let after = topo.local_worst(pos, node, x);
+            let mut after = f64::INFINITY;
+            let mut inverts = false;
+            let mut k = 0;
+            topo.for_each_dependent_corner(pos, node, x, |e, _| {
+                let q = scaled_from_edges(e[0], e[1], e[2]);
+                after = after.min(q);
+                inverts |= positive.get(k).copied().unwrap_or(false) && q <= 0.0;
+                k += 1;
+            });
+            if inverts {
+                delta *= 0.5;
+                continue;
+            }
             let better = after > before + cfg.min_gain
                 || (tangled && after >= before && model(x) > model_before + cfg.min_gain);
             if better {

@@ -148,4 +148,25 @@ impl NodeConstraint for SurfaceConstraint<'_> {
             NodeMotion::Surface | NodeMotion::Curve => self.pull_back(node, to).map(|(_, p)| p),
         }
     }
+
+    fn param(&self, node: u32, pos: DVec3) -> Option<[f64; 2]> {
+        let c = self.charts.get(node as usize)?;
+        let (u, _) = self.pull_back(node, pos)?;
+        let n = c.motion.dofs();
+        Some([u[c.axes[0]], if n == 2 { u[c.axes[1]] } else { 0.0 }])
+    }
+
+    fn eval_param(&self, node: u32, t: [f64; 2]) -> Option<(DVec3, [DVec3; 2])> {
+        let c = self.charts.get(node as usize)?;
+        let n = c.motion.dofs();
+        if n == 0 || n > 2 {
+            return None;
+        }
+        let mut u = c.u0;
+        for (k, &tk) in t.iter().enumerate().take(n) {
+            u[c.axes[k]] = tk.clamp(0.0, 1.0);
+        }
+        let p = self.map.surface_point(u);
+        p.is_finite().then(|| (p, self.tangents_at(c, u)))
+    }
 }

@@ -9,6 +9,7 @@ use crate::access::{Fingerprint, Fingerprinter};
 use crate::quality::surface::NodeChart;
 use crate::quality::{
     ElementHanging, NodeMotion, OptimizeReport, QualityReport, QualityTopology, SmoothReport,
+    UntangleReport,
 };
 
 /// The pillowed T-mesh on dense arrays, written by `pillow` ([`crate::Data::PILLOW`]).
@@ -79,6 +80,8 @@ pub struct QualityStats {
     pub pillow: PillowSummary,
     /// Smoothing.
     pub smooth: SmoothReport,
+    /// Global untangling (first phase of `optimize_quality`).
+    pub untangle: UntangleReport,
     /// Optimisation (its `after` is the paper's Table 1 "T-mesh Jacobian").
     pub optimize: OptimizeReport,
 }
