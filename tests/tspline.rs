@@ -911,6 +911,7 @@ fn linear_parametric_reproduction_in_the_cube_chart() {
         // the non-standard elements separately.
         let (mut worst, mut worst_ns, mut checked, mut nonstandard) =
             (0.0f64, 0.0f64, 0usize, 0usize);
+        let mut far_nonstandard = 0.0f64;
         for b in &ext.elements {
             if b.reconciled || b.chart != Chart::Cube {
                 continue;
@@ -922,6 +923,18 @@ fn linear_parametric_reproduction_in_the_cube_chart() {
                 .iter()
                 .fold(0.0f64, |m, &x| m.max((x - 1.0).abs()));
             nonstandard += usize::from(defect > 1e-13);
+            if defect > 1e-13 {
+                // Distance to the cube edges in units of the widest support over the
+                // element: ≤ 1 means some active function reaches an extraordinary edge.
+                let el = &t.placement.elements()[b.element as usize];
+                let reach = t.ien[b.element as usize]
+                    .iter()
+                    .flat_map(|a| (0..3).map(|k| a.knots[k][4] - a.knots[k][0]))
+                    .max()
+                    .unwrap_or(1);
+                far_nonstandard =
+                    far_nonstandard.max(element_edge_distance(t, el) as f64 / reach as f64);
+            }
             for _ in 0..3 {
                 let s = DVec3::new(rng.unit(), rng.unit(), rng.unit());
                 let u = DVec3::from_array(std::array::from_fn(|k| {
@@ -936,12 +949,14 @@ fn linear_parametric_reproduction_in_the_cube_chart() {
             }
         }
         eprintln!(
-            "{name}: {checked} cube-chart elements outside the zone, identity error {worst:e}; {nonstandard} non-standard (Σ N ≠ 1) with error {worst_ns:e}"
+            "{name}: {checked} cube-chart elements outside the zone, identity error {worst:e}; {nonstandard} non-standard (Σ N ≠ 1) with error {worst_ns:e}, at most {far_nonstandard} support widths from a cube edge"
         );
         assert!(worst < 1e-12, "{name}: {worst:e}");
+        // Σ N ≠ 1 only where a support reaches an extraordinary edge (the missing corner
+        // column of a valence-3 edge and the mirror rule), never in the bulk of the cube.
         assert!(
-            nonstandard * 4 <= checked,
-            "{name}: {nonstandard} of {checked} non-standard"
+            far_nonstandard <= 1.0,
+            "{name}: a non-standard element {far_nonstandard} support widths from the cube edges ({nonstandard} of {checked})"
         );
         if ext.stats.n_reconciled < ext.stats.n_bezier {
             assert!(checked > 0, "{name}");

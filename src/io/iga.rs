@@ -11,8 +11,11 @@
 //! <n_e rows of 64 coefficients, ξ fastest>
 //! set <count> node|elem <name> <ids…>   (optional)
 //! ```
-//! Numbers are written in Rust's shortest round-trip scientific form (`{:e}`), so parsing the
-//! file back reproduces every f64 bit for bit.
+//! Numbers are written in the shorter of Rust's two shortest round-trip forms, plain (`{}`,
+//! e.g. `0.25`, `0`, `1`) or scientific (`{:e}`, e.g. `1.52587890625e-5`), so parsing the file
+//! back reproduces every f64 bit for bit. The format has dense operator rows (formats.md §2),
+//! so an element lists only the functions that do not vanish on it, and the many zero
+//! coefficients are one character each.
 
 use std::fmt::Write as _;
 
@@ -128,7 +131,12 @@ pub fn write_iga(volume: &IgaVolume) -> String {
     let _ = writeln!(s, "nodeN {}", volume.nodes.len());
     let _ = writeln!(s, "elemN {}", volume.elements.len());
     for (p, w) in volume.nodes.iter().zip(&volume.weights) {
-        let _ = writeln!(s, "node {:e} {:e} {:e} {:e}", p.x, p.y, p.z, w);
+        s.push_str("node");
+        for v in [p.x, p.y, p.z, *w] {
+            s.push(' ');
+            push_f64(&mut s, v);
+        }
+        s.push('\n');
     }
     for e in &volume.elements {
         let [p0, p1, p2] = e.degrees;
@@ -142,7 +150,7 @@ pub fn write_iga(volume: &IgaVolume) -> String {
                     s.push(' ');
                 }
                 first = false;
-                let _ = write!(s, "{v:e}");
+                push_f64(&mut s, *v);
             }
             s.push('\n');
         }
@@ -159,6 +167,25 @@ pub fn write_iga(volume: &IgaVolume) -> String {
         s.push('\n');
     }
     s
+}
+
+/// Appends the shorter of the plain and the scientific shortest round-trip form of `v`.
+fn push_f64(s: &mut String, v: f64) {
+    if v == 0.0 {
+        s.push_str(if v.is_sign_negative() { "-0" } else { "0" });
+        return;
+    }
+    let start = s.len();
+    let _ = write!(s, "{v}");
+    let plain = s.len() - start;
+    if plain > 6 {
+        let mut sci = String::with_capacity(24);
+        let _ = write!(sci, "{v:e}");
+        if sci.len() < plain {
+            s.truncate(start);
+            s.push_str(&sci);
+        }
+    }
 }
 
 fn write_tokens<T: std::fmt::Display>(s: &mut String, items: impl Iterator<Item = T>) {
@@ -324,6 +351,31 @@ pub fn parse_iga(text: &str) -> Result<IgaVolume, IgaError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    proptest::proptest! {
+        /// Every finite f64 reads back bit for bit, never longer than `{:e}`.
+        #[test]
+        fn numbers_round_trip_in_the_shorter_form(bits in proptest::prelude::any::<u64>()) {
+            let v = f64::from_bits(bits);
+            proptest::prop_assume!(v.is_finite());
+            let mut s = String::new();
+            push_f64(&mut s, v);
+            let back: f64 = s.parse().expect("a number");
+            proptest::prop_assert_eq!(back.to_bits(), v.to_bits());
+            let sci = format!("{v:e}");
+            proptest::prop_assert!(s.len() <= sci.len(), "{} longer than {}", s, sci);
+        }
+    }
+
+    #[test]
+    fn typical_coefficients_are_short() {
+        let mut s = String::new();
+        for v in [0.0, 1.0, 0.25, 0.125, 1.0 / 3.0, 1.52587890625e-5, -0.0] {
+            push_f64(&mut s, v);
+            s.push(' ');
+        }
+        assert_eq!(s, "0 1 0.25 0.125 0.3333333333333333 1.52587890625e-5 -0 ");
+    }
 
     #[test]
     fn errors_name_the_line() {

@@ -242,23 +242,77 @@ fn box_rows(
     Ok(out)
 }
 
-/// The T-mesh elements whose closed box meets the closure of a conflicting face.
-fn zone_elements(topo: &TSplineTopology, views: &Views) -> Vec<bool> {
-    let els = topo.placement.elements();
-    let mut zone = vec![false; els.len()];
-    let mut cand = Vec::new();
+/// The seed of the reconciled zone: the two elements of every conflicting face.
+fn zone_seed(topo: &TSplineTopology) -> Vec<bool> {
+    let mut zone = vec![false; topo.placement.elements().len()];
     for c in &topo.conflicts {
-        let e0 = c.face.elements[0] as usize;
-        let view = views.of(els[e0].chart);
-        view.index.box_candidates(c.face.lo, c.face.hi, &mut cand);
-        for &i in &cand {
-            zone[view.images[i as usize].elem as usize] = true;
-        }
         for &e in &c.face.elements {
             zone[e as usize] = true;
         }
     }
     zone
+}
+
+/// Largest |candidate − candidate| disagreement (operator units) that still counts as
+/// agreement at a frozen slot: the columns of one polynomial computed from different boxes
+/// and knot vectors agree to round-off (≈ 1e-16).
+const FROZEN_TOL: f64 = 1e-12;
+
+/// The reconciled zone: the elements of the conflicting faces, grown only where needed.
+///
+/// A slot of a zone box that lies on the closed box of a non-zone element is frozen (keeps its
+/// Step-A column, which the non-zone element shares). That is consistent exactly when all zone
+/// candidates of the slot agree; around an edge or a corner of a conflicting face they need
+/// not (two conflicting faces can separate the candidates), and then the non-zone elements at
+/// that slot join the zone and the test repeats. Elements touching a conflicting face only
+/// along its boundary, where every way around agrees, stay outside: the zone follows the
+/// disagreement, not the closure of the conflicting faces.
+fn zone_elements(topo: &TSplineTopology, views: &Views) -> Result<Vec<bool>, TSplineError> {
+    let n = topo.placement.side();
+    let mut zone = zone_seed(topo);
+    loop {
+        let zboxes = zone_boxes(topo, &zone);
+        let ids: Vec<usize> = (0..zone.len()).filter(|&e| zone[e]).collect();
+        let per = crate::par::map(&ids, |&e| -> Result<Vec<WorkBox>, TSplineError> {
+            zboxes[e]
+                .iter()
+                .map(|&(lo, hi)| {
+                    Ok(WorkBox {
+                        element: e as u32,
+                        lo,
+                        hi,
+                        rows: box_rows(topo, e, lo, hi)?,
+                    })
+                })
+                .collect()
+        });
+        let mut boxes = Vec::new();
+        for list in per {
+            boxes.extend(list?);
+        }
+        let (all, owners) = slot_refs(topo, views, &zone, n, &boxes);
+        let mut grow: Vec<u32> = Vec::new();
+        let mut scratch = SlotScratch::new(topo.nodes.len());
+        for g in slot_groups(&all) {
+            let group = &all[g.0..g.1];
+            if !group.iter().any(|x| x.3) {
+                continue;
+            }
+            if scratch.disagreement(group, &boxes) > FROZEN_TOL {
+                for x in group {
+                    grow.extend_from_slice(&owners[x.4 as usize]);
+                }
+            }
+        }
+        grow.sort_unstable();
+        grow.dedup();
+        if grow.is_empty() {
+            return Ok(zone);
+        }
+        for e in grow {
+            zone[e as usize] = true;
+        }
+    }
 }
 
 /// Bézier boxes of the zone elements, split (box by box, exactly) until every face piece
@@ -432,7 +486,135 @@ struct WorkBox {
 
 /// One candidate slot: (canonical chart index, location ×3 units), Bézier box, slot index,
 /// frozen.
-type SlotRef = ((u8, [i64; 3]), u32, u8, bool);
+/// The last field indexes the list of non-zone elements at the slot ([`slot_refs`]).
+type SlotRef = ((u8, [i64; 3]), u32, u8, bool, u32);
+
+/// Every non-body slot of every zone box: location (×3 units, canonical chart), box, slot
+/// index, frozen flag (the slot lies on the closed box of a non-zone element), sorted by
+/// location; and per entry the non-zone elements whose closed box holds it.
+fn slot_refs(
+    topo: &TSplineTopology,
+    views: &Views,
+    zone: &[bool],
+    n: i64,
+    boxes: &[WorkBox],
+) -> (Vec<SlotRef>, Vec<Vec<u32>>) {
+    let els = topo.placement.elements();
+    let zone_boxes: Vec<usize> = (0..boxes.len())
+        .filter(|&i| zone[boxes[i].element as usize])
+        .collect();
+    let slots = crate::par::map(&zone_boxes, |&bi| {
+        let b = &boxes[bi];
+        let chart = els[b.element as usize].chart;
+        let view = views.of(chart);
+        let mut cand = Vec::new();
+        let mut out = Vec::new();
+        for j in (0..N_TRICUBIC).filter(|&j| !is_body(j)) {
+            let idx = [j % 4, (j / 4) % 4, j / 16];
+            let p: [i64; 3] =
+                std::array::from_fn(|k| 3 * b.lo[k] + idx[k] as i64 * (b.hi[k] - b.lo[k]));
+            let lo = p.map(|v| v.div_euclid(3));
+            let hi = p.map(|v| (v + 2).div_euclid(3));
+            view.index.box_candidates(lo, hi, &mut cand);
+            let mut outside: Vec<u32> = cand
+                .iter()
+                .filter_map(|&c| {
+                    let bb = view.index.get(c);
+                    let el = view.images[c as usize].elem;
+                    (!zone[el as usize]
+                        && (0..3).all(|k| 3 * bb.lo[k] <= p[k] && p[k] <= 3 * bb.hi[k]))
+                    .then_some(el)
+                })
+                .collect();
+            outside.sort_unstable();
+            outside.dedup();
+            let (ch, q, _) = canonical(chart, p, 3 * n);
+            out.push(((ch.index() as u8, q), bi as u32, j as u8, outside));
+        }
+        out
+    });
+    let mut owners = Vec::new();
+    let mut all: Vec<SlotRef> = Vec::new();
+    for (loc, bi, j, outside) in slots.into_iter().flatten() {
+        all.push((loc, bi, j, !outside.is_empty(), owners.len() as u32));
+        owners.push(outside);
+    }
+    all.sort_unstable_by_key(|s| (s.0, s.1, s.2));
+    (all, owners)
+}
+
+/// Groups (ranges of `all`) of at least two candidates at one slot location.
+fn slot_groups(all: &[SlotRef]) -> Vec<(usize, usize)> {
+    let mut groups: Vec<(usize, usize)> = Vec::new();
+    let mut start = 0;
+    while start < all.len() {
+        let mut end = start + 1;
+        while end < all.len() && all[end].0 == all[start].0 {
+            end += 1;
+        }
+        if end - start >= 2 {
+            groups.push((start, end));
+        }
+        start = end;
+    }
+    groups
+}
+
+/// Dense per-function scratch for comparing the candidate columns of one slot group.
+struct SlotScratch {
+    lo: Vec<f64>,
+    hi: Vec<f64>,
+    count: Vec<usize>,
+    seen: Vec<usize>,
+    epoch: usize,
+    touched: Vec<u32>,
+}
+
+impl SlotScratch {
+    fn new(n_fun: usize) -> SlotScratch {
+        SlotScratch {
+            lo: vec![0.0; n_fun],
+            hi: vec![0.0; n_fun],
+            count: vec![0; n_fun],
+            seen: vec![0; n_fun],
+            epoch: 0,
+            touched: Vec::new(),
+        }
+    }
+
+    /// Largest spread (max − min) of any function's coefficient over the candidates of the
+    /// group (a function missing from a box counts as 0 there).
+    fn disagreement(&mut self, group: &[SlotRef], boxes: &[WorkBox]) -> f64 {
+        self.epoch += 1;
+        self.touched.clear();
+        for x in group {
+            for (a, row) in &boxes[x.1 as usize].rows {
+                let (a, v) = (*a as usize, row[x.2 as usize]);
+                if self.seen[a] != self.epoch {
+                    self.seen[a] = self.epoch;
+                    self.lo[a] = v;
+                    self.hi[a] = v;
+                    self.count[a] = 0;
+                    self.touched.push(a as u32);
+                }
+                self.lo[a] = self.lo[a].min(v);
+                self.hi[a] = self.hi[a].max(v);
+                self.count[a] += 1;
+            }
+        }
+        let mut d = 0.0f64;
+        for &a in &self.touched {
+            let a = a as usize;
+            let (mut lo, mut hi) = (self.lo[a], self.hi[a]);
+            if self.count[a] < group.len() {
+                lo = lo.min(0.0);
+                hi = hi.max(0.0);
+            }
+            d = d.max(hi - lo);
+        }
+        d
+    }
+}
 
 /// Whether slot index `i` (0..64) is a body slot (all three indices in {1, 2}).
 fn is_body(i: usize) -> bool {
@@ -466,7 +648,7 @@ pub fn extract(
     let els = topo.placement.elements();
     let n = topo.placement.side();
     let views = Views::new(&topo.placement);
-    let zone = zone_elements(topo, &views);
+    let zone = zone_elements(topo, &views)?;
     let zboxes = zone_boxes(topo, &zone);
     let n_step_a_boxes: usize = topo.bezier.iter().map(Vec::len).sum();
     // Step A (and the conforming split of the zone), parallel over T-mesh elements.
@@ -554,49 +736,8 @@ fn reconcile(
     boxes: &mut [WorkBox],
     stats: &mut ExtractionStats,
 ) -> Result<(), TSplineError> {
-    let els = topo.placement.elements();
-    let zone_boxes: Vec<usize> = (0..boxes.len())
-        .filter(|&i| zone[boxes[i].element as usize])
-        .collect();
-    // Slot locations (×3 units, canonical chart) and the frozen flag, parallel per box.
-    let slots = crate::par::map(&zone_boxes, |&bi| {
-        let b = &boxes[bi];
-        let chart = els[b.element as usize].chart;
-        let view = views.of(chart);
-        let mut cand = Vec::new();
-        let mut out = Vec::new();
-        for j in (0..N_TRICUBIC).filter(|&j| !is_body(j)) {
-            let idx = [j % 4, (j / 4) % 4, j / 16];
-            let p: [i64; 3] =
-                std::array::from_fn(|k| 3 * b.lo[k] + idx[k] as i64 * (b.hi[k] - b.lo[k]));
-            let lo = p.map(|v| v.div_euclid(3));
-            let hi = p.map(|v| (v + 2).div_euclid(3));
-            view.index.box_candidates(lo, hi, &mut cand);
-            let frozen = cand.iter().any(|&c| {
-                let bb = view.index.get(c);
-                !zone[view.images[c as usize].elem as usize]
-                    && (0..3).all(|k| 3 * bb.lo[k] <= p[k] && p[k] <= 3 * bb.hi[k])
-            });
-            let (ch, q, _) = canonical(chart, p, 3 * n);
-            out.push(((ch.index() as u8, q), bi as u32, j as u8, frozen));
-        }
-        out
-    });
-    let mut all: Vec<SlotRef> = slots.into_iter().flatten().collect();
-    all.sort_unstable_by_key(|s| (s.0, s.1, s.2));
-    // Groups of candidates at one slot location.
-    let mut groups: Vec<(usize, usize)> = Vec::new();
-    let mut start = 0;
-    while start < all.len() {
-        let mut end = start + 1;
-        while end < all.len() && all[end].0 == all[start].0 {
-            end += 1;
-        }
-        if end - start >= 2 {
-            groups.push((start, end));
-        }
-        start = end;
-    }
+    let (all, _) = slot_refs(topo, views, zone, n, boxes);
+    let groups: Vec<(usize, usize)> = slot_groups(&all);
     let frozen = |g: &(usize, usize)| all[g.0..g.1].iter().any(|x| x.3);
     // Dense scratch indexed by function id: running sums, and the epoch (group number + 1) in
     // which each function was last touched.
@@ -613,7 +754,7 @@ fn reconcile(
             continue;
         }
         touched.clear();
-        for &(_, bi, _, _) in &all[g.0..g.1] {
+        for &(_, bi, _, _, _) in &all[g.0..g.1] {
             for r in &boxes[bi as usize].rows {
                 if seen[r.0 as usize] != gi + 1 {
                     seen[r.0 as usize] = gi + 1;
@@ -621,7 +762,7 @@ fn reconcile(
                 }
             }
         }
-        for &(_, bi, _, _) in &all[g.0..g.1] {
+        for &(_, bi, _, _, _) in &all[g.0..g.1] {
             if boxes[bi as usize].rows.len() < touched.len() {
                 needed[bi as usize].extend_from_slice(&touched);
             }
@@ -653,7 +794,7 @@ fn reconcile(
         let group = &all[g.0..g.1];
         let is_frozen = frozen(g);
         touched.clear();
-        for &(_, bi, j, _) in group {
+        for &(_, bi, j, _, _) in group {
             for (a, row) in &boxes[bi as usize].rows {
                 let a = *a as usize;
                 if seen[a] != gi + 1 {
@@ -672,7 +813,7 @@ fn reconcile(
         }
         // Largest |candidate − average|; a function missing from a box counts as 0 there.
         let mut jump = 0.0f64;
-        for &(_, bi, j, _) in group {
+        for &(_, bi, j, _, _) in group {
             let rows = &boxes[bi as usize].rows;
             for (a, row) in rows {
                 jump = jump.max((row[j as usize] - sum[*a as usize]).abs());
@@ -690,7 +831,7 @@ fn reconcile(
         }
         stats.n_averaged_slots += 1;
         stats.max_slot_jump = stats.max_slot_jump.max(jump);
-        for &(_, bi, j, _) in group {
+        for &(_, bi, j, _, _) in group {
             // Every function of the group is a row of every member (merged above); rows merged
             // in for other groups are zero here in every box (average 0).
             for (a, row) in &mut boxes[bi as usize].rows {

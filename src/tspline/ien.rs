@@ -7,8 +7,9 @@ use std::collections::BinaryHeap;
 use super::index::{IntMap, IntSet, Views};
 use super::knots::KnotIntervals;
 use super::nodes::{Node, NodeTable};
-use super::placement::{PlacedElement, Placement};
+use super::placement::{crease_xform, Chart, PlacedElement, Placement};
 use super::xform::{knots_from_intervals, Xform};
+use crate::math::cube::CubeFace;
 
 /// Geometric stop of the IEN search: an element image is expanded (its face neighbours
 /// queued) only if one of its corner nodes, seen through that image, is active on the target
@@ -154,21 +155,73 @@ pub(crate) struct IenCtx<'a> {
     pub reach: &'a [i64],
     /// The per-chart views (for rejecting wrapped-around images).
     pub views: &'a Views,
+    /// Cube side N in units.
+    pub side: i64,
+    /// Pillow thickness c in units.
+    pub c: i64,
+}
+
+/// Whether the open box `(lo, hi)` (any view frame) meets the region where no unfolding of the
+/// T-mesh has material: points whose outward offsets from the cube are, axis by axis, either 0
+/// or larger than the pillow thickness c, at least one larger. Real elements lie in the cube or
+/// in a slab (one offset in (0, c]); the unfolded neighbours across a crease (the "plates"
+/// beside a slab) keep their thickness offset in (0, c]; the missing quadrant beyond an
+/// extraordinary edge at offsets > c on both sides has nothing. An image there was reached by
+/// a path winding around an extraordinary edge or corner (for instance cube → slab −y →
+/// crease → slab −x → cube draws the cube rotated by 90° below slab −y, where it overlaps
+/// nothing because the slab is thin).
+fn beyond_pillow(lo: [i64; 3], hi: [i64; 3], n: i64, c: i64) -> bool {
+    let mut any_big = false;
+    for k in 0..3 {
+        let zero = lo[k] < n && 0 < hi[k];
+        let big = lo[k] < -c || hi[k] > n + c;
+        if !(zero || big) {
+            return false;
+        }
+        any_big |= big;
+    }
+    any_big
+}
+
+/// Whether `xf` (element chart → target frame) draws an element of `chart` where some
+/// unfolding of the T-mesh puts it: where it is (identity), or, for a slab element, unfolded
+/// once across one of the 4 creases of its slab (beside the neighbouring slab). Every view
+/// draws the whole cube at the identity, so a cube element under any other map is the cube
+/// drawn a second time, and a slab element under a composition of several creases went
+/// around a cube corner: such a path wound around an extraordinary edge or corner. (With a
+/// cube element as thin as c, a wound image can sit exactly where a crease plate would, so
+/// the region tests of [`wrapped_image`] cannot see it.)
+fn unfolding_map(chart: Chart, xf: &Xform, n: i64) -> bool {
+    if xf.is_identity() {
+        return true;
+    }
+    let Chart::Slab(face) = chart else {
+        return false;
+    };
+    CubeFace::ALL
+        .iter()
+        .filter(|g| g.axis() != face.axis())
+        .any(|&g| crease_xform(face, g, n) == *xf)
 }
 
 /// Whether the image `(g, xf)` of an element, drawn in the target chart's view, overlaps
 /// (open interiors) any element image of that view other than itself: such an image was
 /// reached by a path winding around an extraordinary edge and lies on top of the real mesh,
-/// so it is not a valid placement. Images in the "missing quadrants" (no real element) are
-/// the genuine holonomy ambiguity and are kept.
+/// so it is not a valid placement; so was an image beyond the pillow layer
+/// ([`beyond_pillow`]). Images in the "missing quadrants" (no real element) are the genuine
+/// holonomy ambiguity and are kept.
 fn wrapped_image(
     view: &super::index::View,
     g: u32,
     xf: &Xform,
     box_: (&[i64; 3], &[i64; 3]),
+    (n, c): (i64, i64),
     cand: &mut Vec<u32>,
 ) -> bool {
     let (lo, hi) = xf.apply_box(*box_.0, *box_.1);
+    if beyond_pillow(lo, hi, n, c) {
+        return true;
+    }
     view.index.box_candidates(lo, hi, cand);
     cand.iter().any(|&c| {
         let b = view.index.get(c);
@@ -235,7 +288,12 @@ pub(crate) fn element_ien(target: usize, ctx: &IenCtx<'_>) -> (Vec<IenEntry>, Ve
     while let Some(Reverse((d, hops, g, xid))) = heap.pop() {
         let xf = xforms.0[xid as usize];
         let ge = &ctx.elements[g as usize];
-        if !xf.is_identity() && wrapped_image(view, g, &xf, (&ge.lo, &ge.hi), &mut cand) {
+        if !xf.is_identity() && !unfolding_map(ge.chart, &xf, ctx.side) {
+            continue;
+        }
+        if !xf.is_identity()
+            && wrapped_image(view, g, &xf, (&ge.lo, &ge.hi), (ctx.side, ctx.c), &mut cand)
+        {
             continue;
         }
         let key: PathKey = (ge.chart != e.chart, d, hops, g);

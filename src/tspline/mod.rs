@@ -200,6 +200,8 @@ impl TSplineTopology {
             intervals: &intervals,
             irregular: &irregular,
             views: &views,
+            side: n,
+            c: placement.c_units(),
         };
         let per_elem = crate::par::map_range(els.len(), |e| {
             let (list, flags) = ien::element_ien(e, &ctx);
