@@ -109,6 +109,46 @@ fn main() -> anyhow::Result<()> {
         }
     }
     println!("{:?}", res.extraction_stats);
+    let mut bad = 0;
+    for (c, g) in engine
+        .world()
+        .query::<(
+            &tsolid::components::BezierCell,
+            &tsolid::components::BezierGeometry,
+        )>()
+        .iter()
+    {
+        let b = g.to_rational();
+        if b.cancel_zero_faces().is_err() {
+            bad += 1;
+            if bad <= 3 {
+                let zeros: Vec<usize> = (0..64).filter(|&j| b.weights[j] <= 0.0).collect();
+                println!(
+                    "zero-weight cell {} element {} {:?} lo {:?} hi {:?} reconciled {} zero slots {:?}",
+                    c.order, c.element, c.chart, c.lo, c.hi, c.reconciled, zeros
+                );
+                let t = &model.topology;
+                let el = &t.placement.elements()[c.element as usize];
+                println!("   element box {:?} {:?}", el.lo, el.hi);
+                for a in &t.ien[c.element as usize] {
+                    let nd = &t.nodes[a.node as usize];
+                    let odd = (0..3).any(|k| {
+                        let kn = a.knots[k];
+                        (kn[0] < el.lo[k] && el.lo[k] == -t.placement.c_units())
+                            || (kn[0] == kn[3] && kn[3] < kn[4])
+                            || (kn[1] == kn[4] && kn[0] < kn[1])
+                    });
+                    if odd {
+                        println!(
+                            "   fn {} {:?} {:?} pos {:?} knots {:?} xf {:?}",
+                            a.node, nd.kind, nd.chart, nd.position, a.knots, a.xform
+                        );
+                    }
+                }
+            }
+        }
+    }
+    println!("cells failing boundary cancellation: {bad}");
     if let Some(r) = &res.bezier_report {
         println!(
             "bezier: {} elements, worst {:.4}, best {:.4}, negative {}, certified {} / not {} / inverted {}, zone {}",

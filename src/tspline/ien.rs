@@ -284,6 +284,7 @@ pub(crate) fn element_ien(target: usize, ctx: &IenCtx<'_>) -> (Vec<IenEntry>, Ve
     heap.push(Reverse((0, 0, target as u32, id0)));
     seen.insert(key_of(target as u32, id0));
     let view = ctx.views.of(e.chart);
+    let outer = outer_plane(e.chart, ctx.side, ctx.c);
     let mut cand = Vec::new();
     while let Some(Reverse((d, hops, g, xid))) = heap.pop() {
         let xf = xforms.0[xid as usize];
@@ -300,7 +301,7 @@ pub(crate) fn element_ien(target: usize, ctx: &IenCtx<'_>) -> (Vec<IenEntry>, Ve
         let mut any_active = false;
         for &(node, node_to_g) in &ctx.nodes.corners[g as usize] {
             let node_xf = xf.compose(&node_to_g);
-            let knots = function_knots(node, node_xf, g, &xf, ctx);
+            let knots = clamp_to_boundary(function_knots(node, node_xf, g, &xf, ctx), outer);
             if !is_active(&knots, e) {
                 continue;
             }
@@ -364,6 +365,34 @@ pub(crate) fn element_ien(target: usize, ctx: &IenCtx<'_>) -> (Vec<IenEntry>, Ve
         }
     }
     (ien, flags)
+}
+
+/// The outer boundary plane of a slab chart: (normal axis, plane, whether the solid lies
+/// below it); `None` for the cube chart.
+fn outer_plane(chart: Chart, n: i64, c: i64) -> Option<(usize, i64, bool)> {
+    match chart {
+        Chart::Cube => None,
+        Chart::Slab(face) if face.side() == 1 => Some((face.axis(), n + c, true)),
+        Chart::Slab(face) => Some((face.axis(), -c, false)),
+    }
+}
+
+/// The B0 boundary convention (theory §2.4) in a slab element: knots beyond the outer
+/// boundary plane are set onto it (a ray leaving the domain gets zero intervals). The ray
+/// rule already gives this for every support it builds inside the slab; the mirror rule at an
+/// extraordinary edge builds supports in the missing quadrant beyond the edge, which reach
+/// through the adjacent slab past its outer face when seen from there. Unclamped, such a
+/// function would not vanish on the boundary, and neither would the Bézier weights of the
+/// boundary face (no removable 0/0, no VTK form). Clamped, every active function of a slab
+/// element vanishes on its outer face; the two sides of the slab's inner faces then see
+/// different knots for that function, which the reconciliation measures like any conflict.
+fn clamp_to_boundary(mut knots: [[i64; 5]; 3], outer: Option<(usize, i64, bool)>) -> [[i64; 5]; 3] {
+    if let Some((a, b, below)) = outer {
+        for v in &mut knots[a] {
+            *v = if below { (*v).min(b) } else { (*v).max(b) };
+        }
+    }
+    knots
 }
 
 fn function_knots(
