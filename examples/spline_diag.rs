@@ -40,6 +40,10 @@ fn main() -> anyhow::Result<()> {
         let t = Instant::now();
         engine.run_stage(st)?;
         println!("{}: {:.3} s", st.name(), t.elapsed().as_secs_f64());
+        if st == StageId::BuildTspline {
+            let m = engine.resources().tspline.as_ref().expect("tspline");
+            println!("{:?}", m.summary);
+        }
     }
     let res = engine.resources();
     let model = res.tspline.as_ref().expect("tspline");
@@ -149,6 +153,15 @@ fn main() -> anyhow::Result<()> {
         }
     }
     println!("cells failing boundary cancellation: {bad}");
+    let mut neg = [[0usize; 2]; 2];
+    for (c, q) in engine
+        .world()
+        .query::<(&tsolid::components::BezierCell, &tsolid::components::BezierQuality)>()
+        .iter()
+    {
+        neg[usize::from(c.reconciled)][usize::from(q.gauss_min < 0.0)] += 1;
+    }
+    println!("[outside zone, zone] x [gauss >= 0, gauss < 0]: {neg:?}");
     if let Some(r) = &res.bezier_report {
         println!(
             "bezier: {} elements, worst {:.4}, best {:.4}, negative {}, certified {} / not {} / inverted {}, zone {}",

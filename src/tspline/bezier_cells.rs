@@ -1,5 +1,6 @@
 //! Bézier cells of one element from the knot rectangles of its active functions
-//! (theory §5.1): fine grid + union-find, every class checked to be a box.
+//! (theory §5.1): fine grid + union-find; a class that is not a box (a knot plane of one
+//! function that ends inside the element leaves an L-shaped class) is split into boxes.
 
 use super::ien::IenEntry;
 use super::placement::PlacedElement;
@@ -28,13 +29,11 @@ fn find(parent: &mut [u32], mut i: u32) -> u32 {
     i
 }
 
-/// The coarsest box partition of `e` on which every function of `ien` is polynomial.
-///
-/// Errors with `(cells, bbox_cells)` when a class is not a box.
-pub(crate) fn bezier_cells(
-    e: &PlacedElement,
-    ien: &[IenEntry],
-) -> Result<Vec<BezierBox>, (usize, usize)> {
+/// The box partition of `e` on which every function of `ien` is polynomial: the classes of
+/// fine cells not separated by any function's knot rectangle, each class that is a box as
+/// one box (the coarsest partition), a class that is not a box split greedily into boxes
+/// (x runs, then y, then z), in order of their lowest fine cell.
+pub(crate) fn bezier_cells(e: &PlacedElement, ien: &[IenEntry]) -> Vec<BezierBox> {
     let grid: [Vec<i64>; 3] = std::array::from_fn(|k| {
         let mut v = vec![e.lo[k], e.hi[k]];
         for a in ien {
@@ -109,16 +108,58 @@ pub(crate) fn bezier_cells(
         }
     }
     let mut out = Vec::with_capacity(order.len());
+    let mut done = vec![false; n_cells];
     for r in order {
         let (lo, hi, count) = bbox[r].expect("invariant: class recorded");
         let volume: usize = (0..3).map(|k| hi[k] - lo[k] + 1).product();
-        if volume != count {
-            return Err((count, volume));
+        if volume == count {
+            out.push(BezierBox {
+                lo: std::array::from_fn(|k| grid[k][lo[k]]),
+                hi: std::array::from_fn(|k| grid[k][hi[k] + 1]),
+            });
+            continue;
         }
-        out.push(BezierBox {
-            lo: std::array::from_fn(|k| grid[k][lo[k]]),
-            hi: std::array::from_fn(|k| grid[k][hi[k] + 1]),
-        });
+        // Greedy boxes of the class: from each free cell, extend along x, then whole rows
+        // along y, then whole slabs along z, while the cells are free and in the class.
+        let free = |i: [usize; 3], parent: &mut [u32], done: &[bool]| {
+            !done[cell(i) as usize] && find(parent, cell(i)) as usize == r
+        };
+        for z in lo[2]..=hi[2] {
+            for y in lo[1]..=hi[1] {
+                for x in lo[0]..=hi[0] {
+                    if !free([x, y, z], &mut parent, &done) {
+                        continue;
+                    }
+                    let mut x1 = x;
+                    while x1 < hi[0] && free([x1 + 1, y, z], &mut parent, &done) {
+                        x1 += 1;
+                    }
+                    let mut y1 = y;
+                    while y1 < hi[1] && (x..=x1).all(|xi| free([xi, y1 + 1, z], &mut parent, &done))
+                    {
+                        y1 += 1;
+                    }
+                    let mut z1 = z;
+                    while z1 < hi[2]
+                        && (y..=y1)
+                            .all(|yi| (x..=x1).all(|xi| free([xi, yi, z1 + 1], &mut parent, &done)))
+                    {
+                        z1 += 1;
+                    }
+                    for zi in z..=z1 {
+                        for yi in y..=y1 {
+                            for xi in x..=x1 {
+                                done[cell([xi, yi, zi]) as usize] = true;
+                            }
+                        }
+                    }
+                    out.push(BezierBox {
+                        lo: [grid[0][x], grid[1][y], grid[2][z]],
+                        hi: [grid[0][x1 + 1], grid[1][y1 + 1], grid[2][z1 + 1]],
+                    });
+                }
+            }
+        }
     }
-    Ok(out)
+    out
 }

@@ -60,7 +60,8 @@ pub enum TSplineError {
         level_b: u32,
     },
     /// A union-find class of fine cells of an element is not a box (the knot rectangles have a
-    /// re-entrant corner).
+    /// re-entrant corner). No longer produced: [`super::TSplineTopology::build`] splits such a
+    /// class into boxes.
     #[error("element {element}: a bezier cell class has {cells} fine cells but its bounding box has {bbox_cells}")]
     NonBoxBezierCell {
         /// Element index.

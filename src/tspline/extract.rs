@@ -306,6 +306,15 @@ fn zone_elements(topo: &TSplineTopology, views: &Views) -> Result<Vec<bool>, TSp
         }
         grow.sort_unstable();
         grow.dedup();
+        if std::env::var_os("TSOLID_ZONE_DEBUG").is_some() {
+            eprintln!(
+                "zone round: {} elements, {} boxes, {} rows, grow {}",
+                ids.len(),
+                boxes.len(),
+                boxes.iter().map(|b| b.rows.len()).sum::<usize>(),
+                grow.len()
+            );
+        }
         if grow.is_empty() {
             return Ok(zone);
         }

@@ -56,6 +56,9 @@ pub(crate) struct Aabb {
 struct Level {
     shift: u32,
     cells: IntMap<[i64; 3], Vec<u32>>,
+    /// Every box of the level, ascending (scanned instead of the cells when a query box
+    /// covers more cells than the level has boxes: a coarse query in a fine level).
+    ids: Vec<u32>,
 }
 
 /// Boxes bucketed by size: a box of largest extent ≤ 2^g sits in the level-g grid cells its
@@ -81,10 +84,12 @@ impl BoxIndex {
                     levels.push(Level {
                         shift,
                         cells: IntMap::default(),
+                        ids: Vec::new(),
                     });
                     levels.last_mut().expect("invariant: just pushed")
                 }
             };
+            level.ids.push(i as u32);
             let (a, z) = (cell_of(b.lo, shift), cell_of(b.hi, shift));
             for x in a[0]..=z[0] {
                 for y in a[1]..=z[1] {
@@ -123,6 +128,16 @@ impl BoxIndex {
         out.clear();
         for level in &self.levels {
             let (a, z) = (cell_of(lo, level.shift), cell_of(hi, level.shift));
+            let n_cells = (0..3).fold(1u128, |m, k| m * (z[k] - a[k] + 1) as u128);
+            if n_cells > level.ids.len() as u128 {
+                for &i in &level.ids {
+                    let b = self.boxes[i as usize];
+                    if (0..3).all(|k| b.lo[k] <= hi[k] && lo[k] <= b.hi[k]) {
+                        out.push(i);
+                    }
+                }
+                continue;
+            }
             for x in a[0]..=z[0] {
                 for y in a[1]..=z[1] {
                     for w in a[2]..=z[2] {

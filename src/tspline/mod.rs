@@ -137,8 +137,9 @@ impl TSplineTopology {
     /// Builds the topology: views, nodes and kinds, knot intervals, adjacency, IEN per element
     /// (parallel over elements), Bézier boxes, and conflicting faces. Deterministic.
     ///
-    /// Errors: [`TSplineError::NonBoxBezierCell`] if some element's knot rectangles leave a
-    /// non-box union-find class.
+    /// Does not fail at present: a non-box class of Bézier cells (a knot plane ending inside
+    /// an element) is split into boxes. The `Result` is kept so that callers need not change
+    /// when a check is added.
     pub fn build(placement: &Placement) -> Result<TSplineTopology, TSplineError> {
         let n = placement.side();
         let els = placement.elements();
@@ -211,12 +212,7 @@ impl TSplineTopology {
         let mut ien_all = Vec::with_capacity(els.len());
         let mut bezier = Vec::with_capacity(els.len());
         let mut holonomy = Vec::new();
-        for (e, (list, flags, boxes)) in per_elem.into_iter().enumerate() {
-            let boxes = boxes.map_err(|(cells, bbox_cells)| TSplineError::NonBoxBezierCell {
-                element: e,
-                cells,
-                bbox_cells,
-            })?;
+        for (list, flags, boxes) in per_elem {
             ien_all.push(list);
             bezier.push(boxes);
             holonomy.extend(flags);
