@@ -156,7 +156,10 @@ fn main() -> anyhow::Result<()> {
     let mut neg = [[0usize; 2]; 2];
     for (c, q) in engine
         .world()
-        .query::<(&tsolid::components::BezierCell, &tsolid::components::BezierQuality)>()
+        .query::<(
+            &tsolid::components::BezierCell,
+            &tsolid::components::BezierQuality,
+        )>()
         .iter()
     {
         neg[usize::from(c.reconciled)][usize::from(q.gauss_min < 0.0)] += 1;

@@ -267,7 +267,13 @@ const FROZEN_TOL: f64 = 1e-12;
 /// that slot join the zone and the test repeats. Elements touching a conflicting face only
 /// along its boundary, where every way around agrees, stay outside: the zone follows the
 /// disagreement, not the closure of the conflicting faces.
-fn zone_elements(topo: &TSplineTopology, views: &Views) -> Result<Vec<bool>, TSplineError> {
+///
+/// Returns the zone and, per T-mesh element, its zone boxes with their Step-A rows (empty for
+/// elements outside the zone).
+fn zone_elements(
+    topo: &TSplineTopology,
+    views: &Views,
+) -> Result<(Vec<bool>, Vec<Vec<WorkBox>>), TSplineError> {
     let n = topo.placement.side();
     let mut zone = zone_seed(topo);
     loop {
@@ -316,7 +322,11 @@ fn zone_elements(topo: &TSplineTopology, views: &Views) -> Result<Vec<bool>, TSp
             );
         }
         if grow.is_empty() {
-            return Ok(zone);
+            let mut per_elem: Vec<Vec<WorkBox>> = (0..zone.len()).map(|_| Vec::new()).collect();
+            for b in boxes {
+                per_elem[b.element as usize].push(b);
+            }
+            return Ok((zone, per_elem));
         }
         for e in grow {
             zone[e as usize] = true;
@@ -657,33 +667,35 @@ pub fn extract(
     let els = topo.placement.elements();
     let n = topo.placement.side();
     let views = Views::new(&topo.placement);
-    let zone = zone_elements(topo, &views)?;
-    let zboxes = zone_boxes(topo, &zone);
+    let (zone, mut zone_work) = zone_elements(topo, &views)?;
     let n_step_a_boxes: usize = topo.bezier.iter().map(Vec::len).sum();
-    // Step A (and the conforming split of the zone), parallel over T-mesh elements.
+    // Step A outside the zone, parallel over T-mesh elements (the zone's conformingly split
+    // boxes and their rows come from `zone_elements`).
     let per_elem = crate::par::map_range(els.len(), |e| -> Result<Vec<WorkBox>, TSplineError> {
-        let boxes: Vec<([i64; 3], [i64; 3])> = if zone[e] {
-            zboxes[e].clone()
-        } else {
-            topo.bezier[e].iter().map(|b| (b.lo, b.hi)).collect()
-        };
-        boxes
-            .into_iter()
-            .map(|(lo, hi)| {
+        if zone[e] {
+            return Ok(Vec::new());
+        }
+        topo.bezier[e]
+            .iter()
+            .map(|b| {
                 Ok(WorkBox {
                     element: e as u32,
-                    lo,
-                    hi,
-                    rows: box_rows(topo, e, lo, hi)?,
+                    lo: b.lo,
+                    hi: b.hi,
+                    rows: box_rows(topo, e, b.lo, b.hi)?,
                 })
             })
             .collect()
     });
     let mut boxes: Vec<WorkBox> = Vec::new();
     let mut first = Vec::with_capacity(els.len() + 1);
-    for list in per_elem {
+    for (e, list) in per_elem.into_iter().enumerate() {
         first.push(boxes.len());
-        boxes.extend(list?);
+        if zone[e] {
+            boxes.append(&mut zone_work[e]);
+        } else {
+            boxes.extend(list?);
+        }
     }
     first.push(boxes.len());
     let mut stats = ExtractionStats {
