@@ -6,17 +6,18 @@
 //!   [`crate::math::bspline::extraction_row`], Kronecker product by [`function_row`], 64
 //!   columns, ξ fastest).
 //! * **Step B** (measure): the conflicting interior faces of [`TSplineTopology::conflicts`]
-//!   (different active sets or knot vectors on the two sides). The *reconciled zone* is every
-//!   T-mesh element whose closed box meets the closure of a conflicting face.
+//!   (different active sets or knot vectors on the two sides). The *reconciled zone* starts
+//!   as the two elements of every conflicting face and grows only where a frozen slot (below)
+//!   would be inconsistent: the non-zone elements at such a slot join it (`zone_elements`).
 //! * **Step C** (reconcile): the Bézier boxes of the zone are split (exactly: a sub-box row
 //!   is the extraction on the sub-box, which equals de Casteljau subdivision) until every face
 //!   piece shared by two zone elements is a whole face of a box on both sides (conforming).
 //!   Then every Bézier slot that is not a body slot and lies only on zone boxes gets, in every
 //!   box that has it, the average of the candidate columns (over the union of functions; with
 //!   per-function weights this is exactly the average of the homogeneous columns w_A·M[A,j]).
-//!   Slots on the closure of a non-zone element are frozen: no conflicting face reaches them,
-//!   so all sides already agree there (the extraction reports the largest disagreement it saw,
-//!   [`ExtractionStats::max_frozen_jump`]).
+//!   Slots on the closure of a non-zone element are frozen: the zone grows until all zone
+//!   candidates agree there (to 1e-12; the extraction reports the largest disagreement it
+//!   saw, [`ExtractionStats::max_frozen_jump`], round-off).
 //!
 //! Result: every shared slot has one column, so every function and the geometry are C0 across
 //! every face of the zone; boxes outside the zone are Step-A boxes, untouched (C2 where the
