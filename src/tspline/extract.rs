@@ -96,15 +96,16 @@ pub struct ExtractionStats {
     pub n_zone_elements: usize,
     /// Bézier elements in the reconciled zone (after the conforming split).
     pub n_reconciled: usize,
-    /// Shared slot locations (≥ 2 boxes) whose columns were averaged.
+    /// Shared slot locations (≥ 2 boxes) whose candidate columns differed and were averaged
+    /// (agreeing ones, to 1e-14, keep their columns).
     pub n_averaged_slots: usize,
     /// Largest |candidate − average| over averaged slot columns (operator units, entries ≤ 1):
     /// the size of the gaps Step C closed.
     pub max_slot_jump: f64,
     /// Shared slot locations that were frozen (on a non-zone element).
     pub n_frozen_slots: usize,
-    /// Largest |candidate − average| over frozen shared slots (round-off if the zone is
-    /// closed correctly).
+    /// Largest |candidate − candidate| over frozen shared slots (round-off: the zone grows
+    /// until the candidates agree there).
     pub max_frozen_jump: f64,
 }
 
@@ -761,6 +762,21 @@ fn reconcile(
     let (all, _) = slot_refs(topo, views, zone, n, boxes);
     let groups: Vec<(usize, usize)> = slot_groups(&all);
     let frozen = |g: &(usize, usize)| all[g.0..g.1].iter().any(|x| x.3);
+    // Groups whose candidates already agree are left alone (averaging them is the identity up
+    // to round-off): only the disagreeing ones are merged and averaged. Read-only, parallel.
+    let spread = crate::par::map(&groups, |g| column_spread(&all[g.0..g.1], boxes));
+    for (g, &d) in groups.iter().zip(&spread) {
+        if frozen(g) {
+            stats.n_frozen_slots += 1;
+            stats.max_frozen_jump = stats.max_frozen_jump.max(d);
+        }
+    }
+    let groups: Vec<(usize, usize)> = groups
+        .iter()
+        .zip(&spread)
+        .filter(|&(g, &d)| !frozen(g) && d > AGREE_TOL)
+        .map(|(g, _)| *g)
+        .collect();
     // Dense scratch indexed by function id: running sums, and the epoch (group number + 1) in
     // which each function was last touched.
     let n_fun = topo.nodes.len();
@@ -772,9 +788,6 @@ fn reconcile(
     // in one merge per box, so that the averaging pass only overwrites entries.
     let mut needed: Vec<Vec<u32>> = vec![Vec::new(); boxes.len()];
     for (gi, g) in groups.iter().enumerate() {
-        if frozen(g) {
-            continue;
-        }
         touched.clear();
         for &(_, bi, _, _, _) in &all[g.0..g.1] {
             for r in &boxes[bi as usize].rows {
@@ -814,7 +827,6 @@ fn reconcile(
     seen.iter_mut().for_each(|x| *x = 0);
     for (gi, g) in groups.iter().enumerate() {
         let group = &all[g.0..g.1];
-        let is_frozen = frozen(g);
         touched.clear();
         for &(_, bi, j, _, _) in group {
             for (a, row) in &boxes[bi as usize].rows {
@@ -846,11 +858,6 @@ fn reconcile(
                 jump = jump.max(sum[a as usize].abs());
             }
         }
-        if is_frozen {
-            stats.n_frozen_slots += 1;
-            stats.max_frozen_jump = stats.max_frozen_jump.max(jump);
-            continue;
-        }
         stats.n_averaged_slots += 1;
         stats.max_slot_jump = stats.max_slot_jump.max(jump);
         for &(_, bi, j, _, _) in group {
@@ -866,6 +873,42 @@ fn reconcile(
         }
     }
     check_zone_conforming(topo, boxes, zone)
+}
+
+/// Candidate columns of one slot group that differ by at most this much (operator units,
+/// entries ≤ 1) already agree: the same polynomial computed from different boxes and knot
+/// vectors (round-off ≈ 1e-16).
+const AGREE_TOL: f64 = 1e-14;
+
+/// Largest |c_m(A) − c_0(A)| over the members m of a slot group and the functions A (a
+/// function missing from a box counts as 0 there); rows are sorted by function id.
+fn column_spread(group: &[SlotRef], boxes: &[WorkBox]) -> f64 {
+    let (first, rest) = group
+        .split_first()
+        .expect("invariant: groups have ≥ 2 members");
+    let (r0, j0) = (&boxes[first.1 as usize].rows, first.2 as usize);
+    let mut d = 0.0f64;
+    for x in rest {
+        let (r1, j1) = (&boxes[x.1 as usize].rows, x.2 as usize);
+        let (mut i, mut k) = (0, 0);
+        while i < r0.len() || k < r1.len() {
+            let a0 = r0.get(i).map_or(u32::MAX, |r| r.0);
+            let a1 = r1.get(k).map_or(u32::MAX, |r| r.0);
+            let diff = if a0 < a1 {
+                i += 1;
+                r0[i - 1].1[j0]
+            } else if a1 < a0 {
+                k += 1;
+                r1[k - 1].1[j1]
+            } else {
+                i += 1;
+                k += 1;
+                r0[i - 1].1[j0] - r1[k - 1].1[j1]
+            };
+            d = d.max(diff.abs());
+        }
+    }
+    d
 }
 
 /// Every face piece shared by two zone boxes of different T-mesh elements is a whole face of
