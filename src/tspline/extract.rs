@@ -356,8 +356,16 @@ fn zone_boxes(topo: &TSplineTopology, zone: &[bool]) -> Vec<Vec<([i64; 3], [i64;
         .iter()
         .filter(|f| zone[f.elements[0] as usize] && zone[f.elements[1] as usize])
         .collect();
-    let zone_ids: Vec<usize> = (0..zone.len()).filter(|&e| zone[e]).collect();
+    // Only elements whose boxes changed in the last round can produce new cuts (the cuts of
+    // an unchanged pair were applied already), so each round looks at those and at the faces
+    // touching them: the same fixpoint in the same rounds, without rescanning the whole zone.
+    let mut dirty: Vec<bool> = zone.to_vec();
     loop {
+        let zone_ids: Vec<usize> = (0..zone.len()).filter(|&e| dirty[e]).collect();
+        let faces_now: Vec<_> = faces
+            .iter()
+            .filter(|f| dirty[f.elements[0] as usize] || dirty[f.elements[1] as usize])
+            .collect();
         // Cuts (element, box, axis, coordinate).
         let mut cuts: Vec<(usize, usize, usize, i64)> = Vec::new();
         let inner = crate::par::map(&zone_ids, |&e| {
@@ -390,7 +398,7 @@ fn zone_boxes(topo: &TSplineTopology, zone: &[bool]) -> Vec<Vec<([i64; 3], [i64;
             out
         });
         cuts.extend(inner.into_iter().flatten());
-        let across = crate::par::map(&faces, |f| {
+        let across = crate::par::map(&faces_now, |f| {
             let [a, b] = f.elements.map(|e| e as usize);
             let pairs_b = face_pairs_mixed(f, &boxes[a], &boxes[b]);
             let mut out = Vec::new();
@@ -421,6 +429,10 @@ fn zone_boxes(topo: &TSplineTopology, zone: &[bool]) -> Vec<Vec<([i64; 3], [i64;
         }
         cuts.sort_unstable();
         cuts.dedup();
+        dirty.iter_mut().for_each(|d| *d = false);
+        for c in &cuts {
+            dirty[c.0] = true;
+        }
         // Apply: every cut box becomes the grid of its cuts.
         let mut c = 0;
         while c < cuts.len() {
