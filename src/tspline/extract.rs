@@ -538,7 +538,8 @@ fn slot_refs(
         .collect();
     let slots = crate::par::map(&zone_boxes, |&bi| {
         let b = &boxes[bi];
-        let chart = els[b.element as usize].chart;
+        let el = &els[b.element as usize];
+        let chart = el.chart;
         let view = views.of(chart);
         let mut cand = Vec::new();
         let mut out = Vec::new();
@@ -546,6 +547,12 @@ fn slot_refs(
             let idx = [j % 4, (j / 4) % 4, j / 16];
             let p: [i64; 3] =
                 std::array::from_fn(|k| 3 * b.lo[k] + idx[k] as i64 * (b.hi[k] - b.lo[k]));
+            let (ch, q, _) = canonical(chart, p, 3 * n);
+            // A slot strictly inside its element lies on no other element.
+            if (0..3).all(|k| 3 * el.lo[k] < p[k] && p[k] < 3 * el.hi[k]) {
+                out.push(((ch.index() as u8, q), bi as u32, j as u8, Vec::new()));
+                continue;
+            }
             let lo = p.map(|v| v.div_euclid(3));
             let hi = p.map(|v| (v + 2).div_euclid(3));
             view.index.box_candidates(lo, hi, &mut cand);
@@ -561,7 +568,6 @@ fn slot_refs(
                 .collect();
             outside.sort_unstable();
             outside.dedup();
-            let (ch, q, _) = canonical(chart, p, 3 * n);
             out.push(((ch.index() as u8, q), bi as u32, j as u8, outside));
         }
         out
