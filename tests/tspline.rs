@@ -998,6 +998,10 @@ fn identity_like_geometry_is_certified_positive_outside_the_zone() {
         if ext.stats.n_reconciled < ext.stats.n_bezier {
             assert!(counts[0][0] > 0 && min_sj > 0.0, "{name}");
         }
+        // Without wound-around images in the IENs the averaged zone functions sit where
+        // their control points are: no zone element is inverted either (before: 120 of 760
+        // on the uniform 8³ octree).
+        assert_eq!(counts[1][2], 0, "{name}: inverted zone elements");
     }
 }
 
