@@ -6,17 +6,18 @@
 //!   [`crate::math::bspline::extraction_row`], Kronecker product by [`function_row`], 64
 //!   columns, ξ fastest).
 //! * **Step B** (measure): the conflicting interior faces of [`TSplineTopology::conflicts`]
-//!   (different active sets or knot vectors on the two sides). The *reconciled zone* is every
-//!   T-mesh element whose closed box meets the closure of a conflicting face.
+//!   (different active sets or knot vectors on the two sides). The *reconciled zone* starts
+//!   as the two elements of every conflicting face and grows only where a frozen slot (below)
+//!   would be inconsistent: the non-zone elements at such a slot join it (`zone_elements`).
 //! * **Step C** (reconcile): the Bézier boxes of the zone are split (exactly: a sub-box row
 //!   is the extraction on the sub-box, which equals de Casteljau subdivision) until every face
 //!   piece shared by two zone elements is a whole face of a box on both sides (conforming).
 //!   Then every Bézier slot that is not a body slot and lies only on zone boxes gets, in every
 //!   box that has it, the average of the candidate columns (over the union of functions; with
 //!   per-function weights this is exactly the average of the homogeneous columns w_A·M[A,j]).
-//!   Slots on the closure of a non-zone element are frozen: no conflicting face reaches them,
-//!   so all sides already agree there (the extraction reports the largest disagreement it saw,
-//!   [`ExtractionStats::max_frozen_jump`]).
+//!   Slots on the closure of a non-zone element are frozen: the zone grows until all zone
+//!   candidates agree there (to 1e-12; the extraction reports the largest disagreement it
+//!   saw, [`ExtractionStats::max_frozen_jump`], round-off).
 //!
 //! Result: every shared slot has one column, so every function and the geometry are C0 across
 //! every face of the zone; boxes outside the zone are Step-A boxes, untouched (C2 where the
@@ -95,15 +96,16 @@ pub struct ExtractionStats {
     pub n_zone_elements: usize,
     /// Bézier elements in the reconciled zone (after the conforming split).
     pub n_reconciled: usize,
-    /// Shared slot locations (≥ 2 boxes) whose columns were averaged.
+    /// Shared slot locations (≥ 2 boxes) whose candidate columns differed and were averaged
+    /// (agreeing ones, to 1e-14, keep their columns).
     pub n_averaged_slots: usize,
     /// Largest |candidate − average| over averaged slot columns (operator units, entries ≤ 1):
     /// the size of the gaps Step C closed.
     pub max_slot_jump: f64,
     /// Shared slot locations that were frozen (on a non-zone element).
     pub n_frozen_slots: usize,
-    /// Largest |candidate − average| over frozen shared slots (round-off if the zone is
-    /// closed correctly).
+    /// Largest |candidate − candidate| over frozen shared slots (round-off: the zone grows
+    /// until the candidates agree there).
     pub max_frozen_jump: f64,
 }
 
@@ -242,23 +244,96 @@ fn box_rows(
     Ok(out)
 }
 
-/// The T-mesh elements whose closed box meets the closure of a conflicting face.
-fn zone_elements(topo: &TSplineTopology, views: &Views) -> Vec<bool> {
-    let els = topo.placement.elements();
-    let mut zone = vec![false; els.len()];
-    let mut cand = Vec::new();
+/// The seed of the reconciled zone: the two elements of every conflicting face.
+fn zone_seed(topo: &TSplineTopology) -> Vec<bool> {
+    let mut zone = vec![false; topo.placement.elements().len()];
     for c in &topo.conflicts {
-        let e0 = c.face.elements[0] as usize;
-        let view = views.of(els[e0].chart);
-        view.index.box_candidates(c.face.lo, c.face.hi, &mut cand);
-        for &i in &cand {
-            zone[view.images[i as usize].elem as usize] = true;
-        }
         for &e in &c.face.elements {
             zone[e as usize] = true;
         }
     }
     zone
+}
+
+/// Largest |candidate − candidate| disagreement (operator units) that still counts as
+/// agreement at a frozen slot: the columns of one polynomial computed from different boxes
+/// and knot vectors agree to round-off (≈ 1e-16).
+const FROZEN_TOL: f64 = 1e-12;
+
+/// The reconciled zone: the elements of the conflicting faces, grown only where needed.
+///
+/// A slot of a zone box that lies on the closed box of a non-zone element is frozen (keeps its
+/// Step-A column, which the non-zone element shares). That is consistent exactly when all zone
+/// candidates of the slot agree; around an edge or a corner of a conflicting face they need
+/// not (two conflicting faces can separate the candidates), and then the non-zone elements at
+/// that slot join the zone and the test repeats. Elements touching a conflicting face only
+/// along its boundary, where every way around agrees, stay outside: the zone follows the
+/// disagreement, not the closure of the conflicting faces.
+///
+/// Returns the zone and, per T-mesh element, its zone boxes with their Step-A rows (empty for
+/// elements outside the zone).
+fn zone_elements(
+    topo: &TSplineTopology,
+    views: &Views,
+) -> Result<(Vec<bool>, Vec<Vec<WorkBox>>), TSplineError> {
+    let n = topo.placement.side();
+    let mut zone = zone_seed(topo);
+    loop {
+        let zboxes = zone_boxes(topo, &zone);
+        let ids: Vec<usize> = (0..zone.len()).filter(|&e| zone[e]).collect();
+        let per = crate::par::map(&ids, |&e| -> Result<Vec<WorkBox>, TSplineError> {
+            zboxes[e]
+                .iter()
+                .map(|&(lo, hi)| {
+                    Ok(WorkBox {
+                        element: e as u32,
+                        lo,
+                        hi,
+                        rows: box_rows(topo, e, lo, hi)?,
+                    })
+                })
+                .collect()
+        });
+        let mut boxes = Vec::new();
+        for list in per {
+            boxes.extend(list?);
+        }
+        let (all, owners) = slot_refs(topo, views, &zone, n, &boxes);
+        let mut grow: Vec<u32> = Vec::new();
+        let mut scratch = SlotScratch::new(topo.nodes.len());
+        for g in slot_groups(&all) {
+            let group = &all[g.0..g.1];
+            if !group.iter().any(|x| x.3) {
+                continue;
+            }
+            if scratch.disagreement(group, &boxes) > FROZEN_TOL {
+                for x in group {
+                    grow.extend_from_slice(&owners[x.4 as usize]);
+                }
+            }
+        }
+        grow.sort_unstable();
+        grow.dedup();
+        if std::env::var_os("TSOLID_ZONE_DEBUG").is_some() {
+            eprintln!(
+                "zone round: {} elements, {} boxes, {} rows, grow {}",
+                ids.len(),
+                boxes.len(),
+                boxes.iter().map(|b| b.rows.len()).sum::<usize>(),
+                grow.len()
+            );
+        }
+        if grow.is_empty() {
+            let mut per_elem: Vec<Vec<WorkBox>> = (0..zone.len()).map(|_| Vec::new()).collect();
+            for b in boxes {
+                per_elem[b.element as usize].push(b);
+            }
+            return Ok((zone, per_elem));
+        }
+        for e in grow {
+            zone[e as usize] = true;
+        }
+    }
 }
 
 /// Bézier boxes of the zone elements, split (box by box, exactly) until every face piece
@@ -281,8 +356,16 @@ fn zone_boxes(topo: &TSplineTopology, zone: &[bool]) -> Vec<Vec<([i64; 3], [i64;
         .iter()
         .filter(|f| zone[f.elements[0] as usize] && zone[f.elements[1] as usize])
         .collect();
-    let zone_ids: Vec<usize> = (0..zone.len()).filter(|&e| zone[e]).collect();
+    // Only elements whose boxes changed in the last round can produce new cuts (the cuts of
+    // an unchanged pair were applied already), so each round looks at those and at the faces
+    // touching them: the same fixpoint in the same rounds, without rescanning the whole zone.
+    let mut dirty: Vec<bool> = zone.to_vec();
     loop {
+        let zone_ids: Vec<usize> = (0..zone.len()).filter(|&e| dirty[e]).collect();
+        let faces_now: Vec<_> = faces
+            .iter()
+            .filter(|f| dirty[f.elements[0] as usize] || dirty[f.elements[1] as usize])
+            .collect();
         // Cuts (element, box, axis, coordinate).
         let mut cuts: Vec<(usize, usize, usize, i64)> = Vec::new();
         let inner = crate::par::map(&zone_ids, |&e| {
@@ -315,7 +398,7 @@ fn zone_boxes(topo: &TSplineTopology, zone: &[bool]) -> Vec<Vec<([i64; 3], [i64;
             out
         });
         cuts.extend(inner.into_iter().flatten());
-        let across = crate::par::map(&faces, |f| {
+        let across = crate::par::map(&faces_now, |f| {
             let [a, b] = f.elements.map(|e| e as usize);
             let pairs_b = face_pairs_mixed(f, &boxes[a], &boxes[b]);
             let mut out = Vec::new();
@@ -346,6 +429,10 @@ fn zone_boxes(topo: &TSplineTopology, zone: &[bool]) -> Vec<Vec<([i64; 3], [i64;
         }
         cuts.sort_unstable();
         cuts.dedup();
+        dirty.iter_mut().for_each(|d| *d = false);
+        for c in &cuts {
+            dirty[c.0] = true;
+        }
         // Apply: every cut box becomes the grid of its cuts.
         let mut c = 0;
         while c < cuts.len() {
@@ -432,7 +519,141 @@ struct WorkBox {
 
 /// One candidate slot: (canonical chart index, location ×3 units), Bézier box, slot index,
 /// frozen.
-type SlotRef = ((u8, [i64; 3]), u32, u8, bool);
+/// The last field indexes the list of non-zone elements at the slot ([`slot_refs`]).
+type SlotRef = ((u8, [i64; 3]), u32, u8, bool, u32);
+
+/// Every non-body slot of every zone box: location (×3 units, canonical chart), box, slot
+/// index, frozen flag (the slot lies on the closed box of a non-zone element), sorted by
+/// location; and per entry the non-zone elements whose closed box holds it.
+fn slot_refs(
+    topo: &TSplineTopology,
+    views: &Views,
+    zone: &[bool],
+    n: i64,
+    boxes: &[WorkBox],
+) -> (Vec<SlotRef>, Vec<Vec<u32>>) {
+    let els = topo.placement.elements();
+    let zone_boxes: Vec<usize> = (0..boxes.len())
+        .filter(|&i| zone[boxes[i].element as usize])
+        .collect();
+    let slots = crate::par::map(&zone_boxes, |&bi| {
+        let b = &boxes[bi];
+        let el = &els[b.element as usize];
+        let chart = el.chart;
+        let view = views.of(chart);
+        let mut cand = Vec::new();
+        let mut out = Vec::new();
+        for j in (0..N_TRICUBIC).filter(|&j| !is_body(j)) {
+            let idx = [j % 4, (j / 4) % 4, j / 16];
+            let p: [i64; 3] =
+                std::array::from_fn(|k| 3 * b.lo[k] + idx[k] as i64 * (b.hi[k] - b.lo[k]));
+            let (ch, q, _) = canonical(chart, p, 3 * n);
+            // A slot strictly inside its element lies on no other element.
+            if (0..3).all(|k| 3 * el.lo[k] < p[k] && p[k] < 3 * el.hi[k]) {
+                out.push(((ch.index() as u8, q), bi as u32, j as u8, Vec::new()));
+                continue;
+            }
+            let lo = p.map(|v| v.div_euclid(3));
+            let hi = p.map(|v| (v + 2).div_euclid(3));
+            view.index.box_candidates(lo, hi, &mut cand);
+            let mut outside: Vec<u32> = cand
+                .iter()
+                .filter_map(|&c| {
+                    let bb = view.index.get(c);
+                    let el = view.images[c as usize].elem;
+                    (!zone[el as usize]
+                        && (0..3).all(|k| 3 * bb.lo[k] <= p[k] && p[k] <= 3 * bb.hi[k]))
+                    .then_some(el)
+                })
+                .collect();
+            outside.sort_unstable();
+            outside.dedup();
+            out.push(((ch.index() as u8, q), bi as u32, j as u8, outside));
+        }
+        out
+    });
+    let mut owners = Vec::new();
+    let mut all: Vec<SlotRef> = Vec::new();
+    for (loc, bi, j, outside) in slots.into_iter().flatten() {
+        all.push((loc, bi, j, !outside.is_empty(), owners.len() as u32));
+        owners.push(outside);
+    }
+    all.sort_unstable_by_key(|s| (s.0, s.1, s.2));
+    (all, owners)
+}
+
+/// Groups (ranges of `all`) of at least two candidates at one slot location.
+fn slot_groups(all: &[SlotRef]) -> Vec<(usize, usize)> {
+    let mut groups: Vec<(usize, usize)> = Vec::new();
+    let mut start = 0;
+    while start < all.len() {
+        let mut end = start + 1;
+        while end < all.len() && all[end].0 == all[start].0 {
+            end += 1;
+        }
+        if end - start >= 2 {
+            groups.push((start, end));
+        }
+        start = end;
+    }
+    groups
+}
+
+/// Dense per-function scratch for comparing the candidate columns of one slot group.
+struct SlotScratch {
+    lo: Vec<f64>,
+    hi: Vec<f64>,
+    count: Vec<usize>,
+    seen: Vec<usize>,
+    epoch: usize,
+    touched: Vec<u32>,
+}
+
+impl SlotScratch {
+    fn new(n_fun: usize) -> SlotScratch {
+        SlotScratch {
+            lo: vec![0.0; n_fun],
+            hi: vec![0.0; n_fun],
+            count: vec![0; n_fun],
+            seen: vec![0; n_fun],
+            epoch: 0,
+            touched: Vec::new(),
+        }
+    }
+
+    /// Largest spread (max − min) of any function's coefficient over the candidates of the
+    /// group (a function missing from a box counts as 0 there).
+    fn disagreement(&mut self, group: &[SlotRef], boxes: &[WorkBox]) -> f64 {
+        self.epoch += 1;
+        self.touched.clear();
+        for x in group {
+            for (a, row) in &boxes[x.1 as usize].rows {
+                let (a, v) = (*a as usize, row[x.2 as usize]);
+                if self.seen[a] != self.epoch {
+                    self.seen[a] = self.epoch;
+                    self.lo[a] = v;
+                    self.hi[a] = v;
+                    self.count[a] = 0;
+                    self.touched.push(a as u32);
+                }
+                self.lo[a] = self.lo[a].min(v);
+                self.hi[a] = self.hi[a].max(v);
+                self.count[a] += 1;
+            }
+        }
+        let mut d = 0.0f64;
+        for &a in &self.touched {
+            let a = a as usize;
+            let (mut lo, mut hi) = (self.lo[a], self.hi[a]);
+            if self.count[a] < group.len() {
+                lo = lo.min(0.0);
+                hi = hi.max(0.0);
+            }
+            d = d.max(hi - lo);
+        }
+        d
+    }
+}
 
 /// Whether slot index `i` (0..64) is a body slot (all three indices in {1, 2}).
 fn is_body(i: usize) -> bool {
@@ -466,33 +687,35 @@ pub fn extract(
     let els = topo.placement.elements();
     let n = topo.placement.side();
     let views = Views::new(&topo.placement);
-    let zone = zone_elements(topo, &views);
-    let zboxes = zone_boxes(topo, &zone);
+    let (zone, mut zone_work) = zone_elements(topo, &views)?;
     let n_step_a_boxes: usize = topo.bezier.iter().map(Vec::len).sum();
-    // Step A (and the conforming split of the zone), parallel over T-mesh elements.
+    // Step A outside the zone, parallel over T-mesh elements (the zone's conformingly split
+    // boxes and their rows come from `zone_elements`).
     let per_elem = crate::par::map_range(els.len(), |e| -> Result<Vec<WorkBox>, TSplineError> {
-        let boxes: Vec<([i64; 3], [i64; 3])> = if zone[e] {
-            zboxes[e].clone()
-        } else {
-            topo.bezier[e].iter().map(|b| (b.lo, b.hi)).collect()
-        };
-        boxes
-            .into_iter()
-            .map(|(lo, hi)| {
+        if zone[e] {
+            return Ok(Vec::new());
+        }
+        topo.bezier[e]
+            .iter()
+            .map(|b| {
                 Ok(WorkBox {
                     element: e as u32,
-                    lo,
-                    hi,
-                    rows: box_rows(topo, e, lo, hi)?,
+                    lo: b.lo,
+                    hi: b.hi,
+                    rows: box_rows(topo, e, b.lo, b.hi)?,
                 })
             })
             .collect()
     });
     let mut boxes: Vec<WorkBox> = Vec::new();
     let mut first = Vec::with_capacity(els.len() + 1);
-    for list in per_elem {
+    for (e, list) in per_elem.into_iter().enumerate() {
         first.push(boxes.len());
-        boxes.extend(list?);
+        if zone[e] {
+            boxes.append(&mut zone_work[e]);
+        } else {
+            boxes.extend(list?);
+        }
     }
     first.push(boxes.len());
     let mut stats = ExtractionStats {
@@ -554,50 +777,24 @@ fn reconcile(
     boxes: &mut [WorkBox],
     stats: &mut ExtractionStats,
 ) -> Result<(), TSplineError> {
-    let els = topo.placement.elements();
-    let zone_boxes: Vec<usize> = (0..boxes.len())
-        .filter(|&i| zone[boxes[i].element as usize])
-        .collect();
-    // Slot locations (×3 units, canonical chart) and the frozen flag, parallel per box.
-    let slots = crate::par::map(&zone_boxes, |&bi| {
-        let b = &boxes[bi];
-        let chart = els[b.element as usize].chart;
-        let view = views.of(chart);
-        let mut cand = Vec::new();
-        let mut out = Vec::new();
-        for j in (0..N_TRICUBIC).filter(|&j| !is_body(j)) {
-            let idx = [j % 4, (j / 4) % 4, j / 16];
-            let p: [i64; 3] =
-                std::array::from_fn(|k| 3 * b.lo[k] + idx[k] as i64 * (b.hi[k] - b.lo[k]));
-            let lo = p.map(|v| v.div_euclid(3));
-            let hi = p.map(|v| (v + 2).div_euclid(3));
-            view.index.box_candidates(lo, hi, &mut cand);
-            let frozen = cand.iter().any(|&c| {
-                let bb = view.index.get(c);
-                !zone[view.images[c as usize].elem as usize]
-                    && (0..3).all(|k| 3 * bb.lo[k] <= p[k] && p[k] <= 3 * bb.hi[k])
-            });
-            let (ch, q, _) = canonical(chart, p, 3 * n);
-            out.push(((ch.index() as u8, q), bi as u32, j as u8, frozen));
-        }
-        out
-    });
-    let mut all: Vec<SlotRef> = slots.into_iter().flatten().collect();
-    all.sort_unstable_by_key(|s| (s.0, s.1, s.2));
-    // Groups of candidates at one slot location.
-    let mut groups: Vec<(usize, usize)> = Vec::new();
-    let mut start = 0;
-    while start < all.len() {
-        let mut end = start + 1;
-        while end < all.len() && all[end].0 == all[start].0 {
-            end += 1;
-        }
-        if end - start >= 2 {
-            groups.push((start, end));
-        }
-        start = end;
-    }
+    let (all, _) = slot_refs(topo, views, zone, n, boxes);
+    let groups: Vec<(usize, usize)> = slot_groups(&all);
     let frozen = |g: &(usize, usize)| all[g.0..g.1].iter().any(|x| x.3);
+    // Groups whose candidates already agree are left alone (averaging them is the identity up
+    // to round-off): only the disagreeing ones are merged and averaged. Read-only, parallel.
+    let spread = crate::par::map(&groups, |g| column_spread(&all[g.0..g.1], boxes));
+    for (g, &d) in groups.iter().zip(&spread) {
+        if frozen(g) {
+            stats.n_frozen_slots += 1;
+            stats.max_frozen_jump = stats.max_frozen_jump.max(d);
+        }
+    }
+    let groups: Vec<(usize, usize)> = groups
+        .iter()
+        .zip(&spread)
+        .filter(|&(g, &d)| !frozen(g) && d > AGREE_TOL)
+        .map(|(g, _)| *g)
+        .collect();
     // Dense scratch indexed by function id: running sums, and the epoch (group number + 1) in
     // which each function was last touched.
     let n_fun = topo.nodes.len();
@@ -609,11 +806,8 @@ fn reconcile(
     // in one merge per box, so that the averaging pass only overwrites entries.
     let mut needed: Vec<Vec<u32>> = vec![Vec::new(); boxes.len()];
     for (gi, g) in groups.iter().enumerate() {
-        if frozen(g) {
-            continue;
-        }
         touched.clear();
-        for &(_, bi, _, _) in &all[g.0..g.1] {
+        for &(_, bi, _, _, _) in &all[g.0..g.1] {
             for r in &boxes[bi as usize].rows {
                 if seen[r.0 as usize] != gi + 1 {
                     seen[r.0 as usize] = gi + 1;
@@ -621,7 +815,7 @@ fn reconcile(
                 }
             }
         }
-        for &(_, bi, _, _) in &all[g.0..g.1] {
+        for &(_, bi, _, _, _) in &all[g.0..g.1] {
             if boxes[bi as usize].rows.len() < touched.len() {
                 needed[bi as usize].extend_from_slice(&touched);
             }
@@ -651,9 +845,8 @@ fn reconcile(
     seen.iter_mut().for_each(|x| *x = 0);
     for (gi, g) in groups.iter().enumerate() {
         let group = &all[g.0..g.1];
-        let is_frozen = frozen(g);
         touched.clear();
-        for &(_, bi, j, _) in group {
+        for &(_, bi, j, _, _) in group {
             for (a, row) in &boxes[bi as usize].rows {
                 let a = *a as usize;
                 if seen[a] != gi + 1 {
@@ -672,7 +865,7 @@ fn reconcile(
         }
         // Largest |candidate − average|; a function missing from a box counts as 0 there.
         let mut jump = 0.0f64;
-        for &(_, bi, j, _) in group {
+        for &(_, bi, j, _, _) in group {
             let rows = &boxes[bi as usize].rows;
             for (a, row) in rows {
                 jump = jump.max((row[j as usize] - sum[*a as usize]).abs());
@@ -683,14 +876,9 @@ fn reconcile(
                 jump = jump.max(sum[a as usize].abs());
             }
         }
-        if is_frozen {
-            stats.n_frozen_slots += 1;
-            stats.max_frozen_jump = stats.max_frozen_jump.max(jump);
-            continue;
-        }
         stats.n_averaged_slots += 1;
         stats.max_slot_jump = stats.max_slot_jump.max(jump);
-        for &(_, bi, j, _) in group {
+        for &(_, bi, j, _, _) in group {
             // Every function of the group is a row of every member (merged above); rows merged
             // in for other groups are zero here in every box (average 0).
             for (a, row) in &mut boxes[bi as usize].rows {
@@ -703,6 +891,42 @@ fn reconcile(
         }
     }
     check_zone_conforming(topo, boxes, zone)
+}
+
+/// Candidate columns of one slot group that differ by at most this much (operator units,
+/// entries ≤ 1) already agree: the same polynomial computed from different boxes and knot
+/// vectors (round-off ≈ 1e-16).
+const AGREE_TOL: f64 = 1e-14;
+
+/// Largest |c_m(A) − c_0(A)| over the members m of a slot group and the functions A (a
+/// function missing from a box counts as 0 there); rows are sorted by function id.
+fn column_spread(group: &[SlotRef], boxes: &[WorkBox]) -> f64 {
+    let (first, rest) = group
+        .split_first()
+        .expect("invariant: groups have ≥ 2 members");
+    let (r0, j0) = (&boxes[first.1 as usize].rows, first.2 as usize);
+    let mut d = 0.0f64;
+    for x in rest {
+        let (r1, j1) = (&boxes[x.1 as usize].rows, x.2 as usize);
+        let (mut i, mut k) = (0, 0);
+        while i < r0.len() || k < r1.len() {
+            let a0 = r0.get(i).map_or(u32::MAX, |r| r.0);
+            let a1 = r1.get(k).map_or(u32::MAX, |r| r.0);
+            let diff = if a0 < a1 {
+                i += 1;
+                r0[i - 1].1[j0]
+            } else if a1 < a0 {
+                k += 1;
+                r1[k - 1].1[j1]
+            } else {
+                i += 1;
+                k += 1;
+                r0[i - 1].1[j0] - r1[k - 1].1[j1]
+            };
+            d = d.max(diff.abs());
+        }
+    }
+    d
 }
 
 /// Every face piece shared by two zone boxes of different T-mesh elements is a whole face of
