@@ -71,9 +71,9 @@ pub struct Config {
 #[serde(deny_unknown_fields)]
 pub struct SplineConfig {
     /// Run the T-spline construction and Bézier extraction (`--set spline.enabled=true`).
-    /// Default `false` while they are experimental: on the bundled bunny they take more than
-    /// 15 minutes, the gap-free reconciliation leaves inverted Bézier elements in the
-    /// irregular zone, and `tspline.iga` grows to gigabytes (see README "Status"). When
+    /// Default `false` while they are experimental: on the bundled bunny they take about a
+    /// minute and produce ~100,000 Bézier elements (the zone's conforming split cascades),
+    /// and `tspline.iga` reaches hundreds of MB (see README "Status"). When
     /// `false` the three stages run, record a `spline_disabled` diagnostic and clear their
     /// data.
     pub enabled: bool,

@@ -47,8 +47,20 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
     })?;
     let mut pos = gather::<SmoothPos>(ctx.world, &qm.nodes, |p| p.0)?;
     let constraint = SurfaceConstraint::new(map.as_ref(), &qm.charts);
-    let untangle = quality::untangle(&qm.topology, &mut pos, &constraint, &ctx.config.untangle)?;
-    let report = quality::optimize(&qm.topology, &mut pos, &constraint, &ctx.config.optimize)?;
+    let untangle = quality::untangle_with_progress(
+        &qm.topology,
+        &mut pos,
+        &constraint,
+        &ctx.config.untangle,
+        ctx.progress,
+    )?;
+    let report = quality::optimize_with_progress(
+        &qm.topology,
+        &mut pos,
+        &constraint,
+        &ctx.config.optimize,
+        ctx.progress,
+    )?;
     let mut diagnostics = Vec::new();
     if report.after.negative > 0 {
         diagnostics.push(Diagnostic::new(

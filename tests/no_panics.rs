@@ -38,6 +38,14 @@ fn build(mesh: &Path, out: &Path, extra: &[&str]) -> Output {
     tsolid()
         .args(["build", "-o"])
         .arg(out)
+        // These tests are about completing or failing cleanly, not about quality: short
+        // untangling and optimisation keep the full-pipeline cases (sword, spheres) quick.
+        .args([
+            "--set",
+            "untangle.max_rounds=3",
+            "--set",
+            "optimize.max_sweeps=3",
+        ])
         .args(extra)
         .arg(mesh)
         .output()

@@ -43,10 +43,10 @@ pub mod virtual_hex;
 
 use glam::{DMat3, DVec3};
 
-pub use optimize::{optimize, LpModel, OptimizeConfig, OptimizeReport};
+pub use optimize::{optimize, optimize_with_progress, LpModel, OptimizeConfig, OptimizeReport};
 pub use pillow::{pillow, BoundaryFace, PillowConfig, PillowEdge, PillowResult};
 pub use smooth::{smooth, SmoothConfig, SmoothReport};
-pub use untangle::{untangle, UntangleConfig, UntangleReport};
+pub use untangle::{untangle, untangle_with_progress, UntangleConfig, UntangleReport};
 pub use virtual_hex::{ElementHanging, QualityTopology, VirtualHexes};
 
 /// A hexahedral T-mesh on dense arrays.

@@ -342,6 +342,18 @@ pub fn optimize<C: NodeConstraint + ?Sized>(
     constraint: &C,
     cfg: &OptimizeConfig,
 ) -> Result<OptimizeReport, QualityError> {
+    optimize_with_progress(topo, pos, constraint, cfg, &crate::progress::NoProgress)
+}
+
+/// [`optimize`], ticking `progress` once per sweep (of at most
+/// [`OptimizeConfig::max_sweeps`]).
+pub fn optimize_with_progress<C: NodeConstraint + ?Sized>(
+    topo: &QualityTopology,
+    pos: &mut [DVec3],
+    constraint: &C,
+    cfg: &OptimizeConfig,
+    progress: &dyn crate::progress::Progress,
+) -> Result<OptimizeReport, QualityError> {
     cfg.validate()?;
     topo.check_positions(pos)?;
     let before = topo.vhex.report(pos);
@@ -358,7 +370,9 @@ pub fn optimize<C: NodeConstraint + ?Sized>(
     // node would solve the same problem again and fail again.
     let mut active = vec![true; topo.n_nodes];
     let mut history = vec![before.worst];
+    progress.start("optimise: sweeps", u64::from(cfg.max_sweeps));
     for _ in 0..cfg.max_sweeps {
+        progress.inc(1);
         let accepted_before = report.accepted;
         for class in &topo.colours {
             let todo: Vec<u32> = class
@@ -398,6 +412,7 @@ pub fn optimize<C: NodeConstraint + ?Sized>(
             break;
         }
     }
+    progress.finish();
     report.after = topo.vhex.report(pos);
     Ok(report)
 }

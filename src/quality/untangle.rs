@@ -479,13 +479,25 @@ impl Problem<'_> {
 }
 
 /// Untangles `pos` in place (module docs). `Free` nodes move in space, `Surface` and `Curve`
-/// nodes in their tangent frame with a projection onto the surface after every round;
-/// `Fixed` nodes stay.
+/// nodes in their surface parameters (or, without a parametrisation, in their tangent frame
+/// with a projection onto the surface after every round); `Fixed` nodes stay.
 pub fn untangle<C: NodeConstraint + ?Sized>(
     topo: &QualityTopology,
     pos: &mut [DVec3],
     constraint: &C,
     cfg: &UntangleConfig,
+) -> Result<UntangleReport, QualityError> {
+    untangle_with_progress(topo, pos, constraint, cfg, &crate::progress::NoProgress)
+}
+
+/// [`untangle`], ticking `progress` once per round (of at most
+/// [`UntangleConfig::max_rounds`]).
+pub fn untangle_with_progress<C: NodeConstraint + ?Sized>(
+    topo: &QualityTopology,
+    pos: &mut [DVec3],
+    constraint: &C,
+    cfg: &UntangleConfig,
+    progress: &dyn crate::progress::Progress,
 ) -> Result<UntangleReport, QualityError> {
     cfg.validate()?;
     topo.check_positions(pos)?;
@@ -550,7 +562,9 @@ pub fn untangle<C: NodeConstraint + ?Sized>(
     // Rounds left after the mesh became untangled.
     let mut polishing: Option<u32> = None;
     let mut since_best = 0u32;
+    progress.start("untangle: rounds", u64::from(cfg.max_rounds));
     for round in 0..cfg.max_rounds {
+        progress.inc(1);
         if polishing.is_some() {
             problem.select(&work, Some(cfg.rings), POLISH_BELOW);
         } else if round >= cfg.global_rounds {
@@ -628,6 +642,7 @@ pub fn untangle<C: NodeConstraint + ?Sized>(
             break;
         }
     }
+    progress.finish();
     pos.copy_from_slice(&best.2);
     report.after = topo.vhex.report(pos);
     Ok(report)
