@@ -46,7 +46,10 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
         .map(|(e, c, g)| (c.order, e, c.reconciled, g.to_rational()))
         .collect();
     cells.sort_unstable_by_key(|c| c.0);
+    let progress = ctx.progress;
+    progress.start("certify: Bézier elements", cells.len() as u64);
     let results = par::map(&cells, |(_, _, _, b)| {
+        progress.inc(1);
         let (element, _) = b
             .cancel_zero_faces()
             .unwrap_or_else(|_| (b.clone(), [[false; 2]; 3]));
@@ -55,6 +58,7 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
             .fold(f64::INFINITY, f64::min);
         (gauss, certify(&element, depth).class)
     });
+    progress.finish();
     let mut report = BezierReport {
         elements: cells.len(),
         worst: f64::INFINITY,
