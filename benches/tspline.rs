@@ -7,6 +7,24 @@ use tsolid::tspline::{Placement, TSplineTopology};
 
 type Leaf = (u32, [u32; 3]);
 
+/// The coarsest strongly 2:1-balanced refinement of the tiling `set` (the library's
+/// `Octree::balance`), in (level, index) order.
+fn strongly_balanced(set: BTreeSet<Leaf>) -> Vec<Leaf> {
+    let mut tree = tsolid::octree::Octree::from_leaves(set.into_iter().map(|(l, ijk)| {
+        tsolid::octree::CellKey {
+            level: l as u8,
+            ijk,
+        }
+    }));
+    tree.balance();
+    let out: BTreeSet<Leaf> = tree
+        .sorted_leaves()
+        .into_iter()
+        .map(|k| (u32::from(k.level), k.ijk))
+        .collect();
+    out.into_iter().collect()
+}
+
 fn children((l, i): Leaf) -> impl Iterator<Item = Leaf> {
     (0..8u32).map(move |c| {
         (
@@ -50,36 +68,7 @@ fn sphere_octree(lmax: u32, r: f64) -> Vec<Leaf> {
             set.extend(children(l));
         }
     }
-    loop {
-        let mut to_split = BTreeSet::new();
-        for &(l, i) in &set {
-            let m = 1i64 << l;
-            for off in 0..27 {
-                let d = [off % 3 - 1, (off / 3) % 3 - 1, off / 9 - 1];
-                let q: [i64; 3] = std::array::from_fn(|k| i64::from(i[k]) + d[k]);
-                if q.iter().any(|&v| v < 0 || v >= m) {
-                    continue;
-                }
-                for lv in (0..l).rev() {
-                    let key = (lv, q.map(|v| (v >> (l - lv)) as u32));
-                    if set.contains(&key) {
-                        if lv + 1 < l {
-                            to_split.insert(key);
-                        }
-                        break;
-                    }
-                }
-            }
-        }
-        if to_split.is_empty() {
-            break;
-        }
-        for l in to_split {
-            set.remove(&l);
-            set.extend(children(l));
-        }
-    }
-    set.into_iter().collect()
+    strongly_balanced(set)
 }
 
 fn main() {

@@ -57,6 +57,16 @@ impl NodeKind {
     pub fn code(self) -> u8 {
         self as u8
     }
+
+    /// Whether the node is an EN or a PEN (its knot intervals depend on the element: the
+    /// octree nodes on the 12 cube edges and the pillowed corner copies A'..H' are PENs, the
+    /// 8 cube corners ENs).
+    pub fn is_irregular(self) -> bool {
+        matches!(
+            self,
+            NodeKind::PartialExtraordinary | NodeKind::Extraordinary
+        )
+    }
 }
 
 bitflags! {

@@ -25,6 +25,18 @@ impl Octree {
         tree
     }
 
+    /// The octree in which every cell of `leaves` is a leaf or subdivided: each cell's
+    /// ancestors are split (cells of a tiling give exactly that tiling).
+    pub fn from_leaves(leaves: impl IntoIterator<Item = CellKey>) -> Octree {
+        let mut tree = Octree::uniform(0);
+        for key in leaves {
+            for level in 0..key.level {
+                tree.split(key.ancestor(level));
+            }
+        }
+        tree
+    }
+
     /// Number of leaves.
     pub fn len(&self) -> usize {
         self.leaves.len()

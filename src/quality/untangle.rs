@@ -341,13 +341,13 @@ impl Problem<'_> {
     }
 
     /// Chooses the round's moving nodes: every eligible node (`rings = None`), or those within
-    /// `rings` virtual-hex rings of a virtual hex whose worst scaled Jacobian is ≤ `below`.
-    fn select(&mut self, pos: &[DVec3], rings: Option<u32>, below: f64) {
+    /// `rings` virtual-hex rings of a virtual hex whose worst scaled Jacobian (`minima`, per
+    /// virtual hex) is ≤ `below`.
+    fn select(&mut self, minima: &[f64], rings: Option<u32>, below: f64) {
         let topo = self.topo;
         let chosen: Vec<(u32, usize)> = match rings {
             None => self.eligible.clone(),
             Some(r) => {
-                let minima = topo.vhex_minima(pos);
                 let mut near = vec![false; topo.n_nodes];
                 let mut frontier: Vec<u32> = Vec::new();
                 for (v, &q) in minima.iter().enumerate() {
@@ -548,7 +548,7 @@ pub fn untangle_with_progress<C: NodeConstraint + ?Sized>(
         n_dofs: 0,
         theta: cfg.theta,
     };
-    problem.select(pos, None, 0.0);
+    problem.select(&[], None, 0.0);
     let mut work = pos.to_vec();
     let (_, mut dmin) = problem.eval(&work, 1.0, None);
     let mut eps = (1e-12 + 0.04 * dmin.min(0.0).powi(2)).sqrt();
@@ -563,12 +563,13 @@ pub fn untangle_with_progress<C: NodeConstraint + ?Sized>(
     let mut polishing: Option<u32> = None;
     let mut since_best = 0u32;
     progress.start("untangle: rounds", u64::from(cfg.max_rounds));
+    let mut minima = topo.vhex_minima(pos);
     for round in 0..cfg.max_rounds {
         progress.inc(1);
         if polishing.is_some() {
-            problem.select(&work, Some(cfg.rings), POLISH_BELOW);
+            problem.select(&minima, Some(cfg.rings), POLISH_BELOW);
         } else if round >= cfg.global_rounds {
-            problem.select(&work, Some(cfg.rings), 0.0);
+            problem.select(&minima, Some(cfg.rings), 0.0);
         }
         problem.rebase(&work, constraint);
         let mut x = vec![0.0; problem.n_dofs];
@@ -610,7 +611,18 @@ pub fn untangle_with_progress<C: NodeConstraint + ?Sized>(
         let (e, d) = problem.eval(&work, eps, None);
         dmin = d;
         report.min_det_per_round.push(dmin);
-        let stats = topo.vhex.report(&work);
+        // One pass of corner Jacobians serves the statistics and the next round's selection.
+        minima = topo.vhex_minima(&work);
+        let stats = QualityReport::from_qualities(
+            &(0..topo.vhex.n_elements())
+                .map(|e| {
+                    topo.vhex
+                        .of_element(e)
+                        .map(|v| minima[v])
+                        .fold(f64::INFINITY, f64::min)
+                })
+                .collect::<Vec<_>>(),
+        );
         let negative = stats.negative;
         report.negative_per_round.push(negative);
         if negative < best.0 {

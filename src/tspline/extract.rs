@@ -472,41 +472,19 @@ fn face_pairs_mixed(
     side0: &[([i64; 3], [i64; 3])],
     side1: &[([i64; 3], [i64; 3])],
 ) -> Vec<(usize, usize)> {
-    let a = f.axis as usize;
-    let plane = f.lo[a];
-    let touching = |lo: [i64; 3], hi: [i64; 3]| {
-        (lo[a] == plane || hi[a] == plane)
-            && (0..3)
-                .filter(|&k| k != a)
-                .all(|k| lo[k] < f.hi[k] && f.lo[k] < hi[k])
-    };
-    let s0: Vec<(usize, [i64; 3], [i64; 3])> = side0
-        .iter()
-        .enumerate()
-        .map(|(i, b)| (i, b.0, b.1))
-        .filter(|&(_, lo, hi)| touching(lo, hi))
-        .collect();
-    let s1: Vec<(usize, [i64; 3], [i64; 3])> = side1
-        .iter()
-        .enumerate()
-        .map(|(i, b)| {
-            let (lo, hi) = f.xform.apply_box(b.0, b.1);
-            (i, lo, hi)
-        })
-        .filter(|&(_, lo, hi)| touching(lo, hi))
-        .collect();
-    let mut out = Vec::new();
-    for &(i, lo0, hi0) in &s0 {
-        for &(j, lo1, hi1) in &s1 {
-            let ok = (0..3)
-                .filter(|&k| k != a)
-                .all(|k| lo0[k].max(lo1[k]).max(f.lo[k]) < hi0[k].min(hi1[k]).min(f.hi[k]));
-            if ok {
-                out.push((i, j));
-            }
-        }
-    }
-    out
+    // [`face_pairs`] over one index space: side0 first, then side1.
+    let n0 = side0.len();
+    let i0: Vec<usize> = (0..n0).collect();
+    let i1: Vec<usize> = (n0..n0 + side1.len()).collect();
+    face_pairs(
+        f,
+        &i0,
+        &i1,
+        |i| if i < n0 { side0[i] } else { side1[i - n0] },
+    )
+    .into_iter()
+    .map(|(i, j, _, _)| (i, j - n0))
+    .collect()
 }
 
 /// A Bézier box under construction: element, box, sparse rows.

@@ -3,34 +3,7 @@
 use super::index::{IntMap, Views};
 use super::placement::{canonical, Chart, Placement};
 use super::xform::Xform;
-
-/// Kind of a T-mesh node (paper §2, Fig. 3).
-#[derive(
-    Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize,
-)]
-pub enum NodeKind {
-    /// Every edge at the node has a reflection edge.
-    Regular,
-    /// The node lies inside an edge of some element (Definition 3.1).
-    EdgeTJunction,
-    /// The node lies inside a face of some element (Definition 3.2).
-    FaceTJunction,
-    /// Some but not all edges have reflections: octree nodes on the 12 cube edges (interior)
-    /// and the 8 pillowed corner copies A'..H' (boundary).
-    PartialExtraordinary,
-    /// No edge has a reflection: the 8 cube corners A..H.
-    Extraordinary,
-}
-
-impl NodeKind {
-    /// Whether the node is an EN or a PEN (its knot intervals depend on the element).
-    pub fn is_irregular(self) -> bool {
-        matches!(
-            self,
-            NodeKind::PartialExtraordinary | NodeKind::Extraordinary
-        )
-    }
-}
+pub use crate::components::NodeKind;
 
 /// One node: identity = canonical (chart, integer position).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
