@@ -242,6 +242,16 @@ pub struct CurvesConfig {
     /// giving up on a blocked curve. Default 8: each round at least halves the spacing next to
     /// the curves; no test mesh needs more than 2.
     pub max_refinement_rounds: u32,
+    /// Half-angle (degrees) of the departure cone at the corners: near a corner, its second and
+    /// third curves must leave within this angle of the balanced directions (120° from the
+    /// first curve, then the bisector of the remaining sector), so the corner copies A'..H'
+    /// of the pillow layer get well-shaped hexes. The cone doubles, then is dropped, when no
+    /// route exists inside it. Default 25; 0 = plain shortest paths (the paper). Range [0, 90].
+    pub corner_cone_degrees: f64,
+    /// Radius of the departure cone as a fraction of the distance from the corner to its
+    /// nearest cube-neighbour corner. Default 0.15 (the corner elements of levels 3–6).
+    /// Range [0, 0.5].
+    pub corner_cone_radius: f64,
 }
 
 impl CurvesConfig {
@@ -249,6 +259,16 @@ impl CurvesConfig {
     pub fn paper_defaults() -> Self {
         CurvesConfig {
             max_refinement_rounds: 8,
+            corner_cone_degrees: 25.0,
+            corner_cone_radius: 0.15,
+        }
+    }
+
+    /// The departure cones of the tracer.
+    pub fn cones(&self) -> crate::mapping::curves::CornerCones {
+        crate::mapping::curves::CornerCones {
+            degrees: self.corner_cone_degrees,
+            radius: self.corner_cone_radius,
         }
     }
 
@@ -259,6 +279,20 @@ impl CurvesConfig {
             0.0,
             32.0,
             "an integer in [0, 32]",
+        )?;
+        check_range(
+            "curves.corner_cone_degrees",
+            self.corner_cone_degrees,
+            0.0,
+            90.0,
+            "degrees in [0, 90]",
+        )?;
+        check_range(
+            "curves.corner_cone_radius",
+            self.corner_cone_radius,
+            0.0,
+            0.5,
+            "a fraction in [0, 0.5]",
         )
     }
 }

@@ -146,6 +146,17 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
         curve_lengths: paths.lengths,
         curve_edges: std::array::from_fn(|k| layout.curves[k].len() - 1),
         refinement_rounds: paths.traced.refinement_rounds,
+        corner_sectors_deg: paths.traced.corner_sectors_deg,
+        corner_sector_range_deg: paths
+            .traced
+            .corner_sectors_deg
+            .iter()
+            .flatten()
+            .fold([f64::INFINITY, f64::NEG_INFINITY], |[lo, hi], &a| {
+                [lo.min(a), hi.max(a)]
+            }),
+        relaxed_cones: paths.traced.relaxed_cones,
+        cones_dropped: paths.traced.cones_dropped,
         split_edges: layout.split_edges,
         split_triangles: layout.split_triangles,
         input_vertices: input.n_vertices(),

@@ -1,6 +1,8 @@
 //! Trace the 12 curves V_iV_j of the cube edges (paper §3.1): Dijkstra on edge lengths, made
 //! robust (simple, pairwise disjoint except at corners, in the cube's cyclic order at every
-//! corner), refining the working mesh locally where no route exists.
+//! corner), refining the working mesh locally where no route exists, and leaving every corner
+//! in balanced directions (sectors near 120°; `curves.corner_cone_degrees`), which the pillow
+//! hexes at the corner copies A'..H' need to be well shaped.
 //!
 //! Reads: `INPUT_MESH`, `CORNERS`, config `curves`. Writes: `CUBE_EDGE_PATHS`.
 //! Invariant: the curves cut the surface into six disks in cube-face order (verified by
@@ -38,6 +40,7 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
         WorkingMesh::from_input(mesh),
         corners,
         ctx.config.curves.max_refinement_rounds,
+        ctx.config.curves.cones(),
     )?;
     let lengths = std::array::from_fn(|k| curve_length(&traced.mesh.positions, &traced.curves[k]));
     let mut diagnostics = Vec::new();
@@ -48,6 +51,23 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
                 "{} local refinement rounds added {} vertices to route the curves",
                 traced.refinement_rounds,
                 traced.mesh.n_vertices() - mesh.n_vertices()
+            ),
+        ));
+    }
+    if traced.cones_dropped {
+        diagnostics.push(Diagnostic::new(
+            "corner_cones_dropped",
+            "the balanced departure cones at the corners blocked a curve; the curves were \
+             traced as plain shortest paths (expect poorly shaped hexes at the corners; try \
+             other corners or a smaller curves.corner_cone_radius)"
+                .to_string(),
+        ));
+    } else if traced.relaxed_cones > 0 {
+        diagnostics.push(Diagnostic::new(
+            "corner_cones_relaxed",
+            format!(
+                "{} curve ends left their corner outside the balanced cone",
+                traced.relaxed_cones
             ),
         ));
     }

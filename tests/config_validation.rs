@@ -14,7 +14,7 @@ const ALWAYS_BAD: [&str; 11] = [
 ];
 
 /// Further bad values per key (range ends, types); every numeric key must be listed.
-const BAD: [(&str, &[&str]); 28] = [
+const BAD: [(&str, &[&str]); 30] = [
     ("untangle.max_rounds", &["10001", "1.5"]),
     ("untangle.iterations", &["0", "100001"]),
     ("untangle.theta", &["1", "1.5"]),
@@ -42,6 +42,8 @@ const BAD: [(&str, &[&str]); 28] = [
         "curves.max_refinement_rounds",
         &["33", "1000", "4294967296", "1.5"],
     ),
+    ("curves.corner_cone_degrees", &["-1", "90.5", "NaN", "inf"]),
+    ("curves.corner_cone_radius", &["-0.1", "0.51", "NaN"]),
     (
         "refine.eps",
         &["0", "-0", "1e-300", "5e-324", "1.0000001", "2", "1e9"],
@@ -109,7 +111,7 @@ fn every_numeric_key_rejects_absurd_values_naming_the_parameter() {
 #[test]
 fn validate_rejects_non_finite_and_out_of_range_fields() {
     type Edit = fn(&mut Config);
-    let cases: [(&str, Edit); 9] = [
+    let cases: [(&str, Edit); 11] = [
         ("refine.eps", |c| c.refine.eps = f64::NAN),
         ("refine.eps", |c| c.refine.eps = f64::INFINITY),
         ("refine.eps", |c| c.refine.eps = f64::NEG_INFINITY),
@@ -123,6 +125,12 @@ fn validate_rejects_non_finite_and_out_of_range_fields() {
         ("refine.max_elements", |c| c.refine.max_elements = 0),
         ("curves.max_refinement_rounds", |c| {
             c.curves.max_refinement_rounds = u32::MAX
+        }),
+        ("curves.corner_cone_degrees", |c| {
+            c.curves.corner_cone_degrees = f64::NAN
+        }),
+        ("curves.corner_cone_radius", |c| {
+            c.curves.corner_cone_radius = 0.6
         }),
     ];
     for (key, f) in cases {

@@ -112,6 +112,36 @@ fn check_engine(name: &str, engine: &Engine) {
         assert!(c.params.windows(2).all(|w| w[0] <= w[1]));
     }
 
+    // Corner sectors: three per corner, summing to 360°; where every curve left its corners
+    // inside the balanced cones, none is wider than 170° or narrower than 60° (a sector of
+    // 180° or more would leave the corner copy's pillow hex inverted).
+    let report = &map.report;
+    for (ci, sectors) in report.corner_sectors_deg.iter().enumerate() {
+        if report.cones_dropped {
+            // Plain shortest paths may wind around a thin blade: no order in the plane.
+            continue;
+        }
+        let sum: f64 = sectors.iter().sum();
+        assert!(
+            (sum - 360.0).abs() < 1e-6,
+            "{name}: corner {ci} sectors {sectors:?}"
+        );
+        if report.relaxed_cones == 0 {
+            assert!(
+                sectors.iter().all(|&a| (60.0..=170.0).contains(&a)),
+                "{name}: corner {ci} sectors {sectors:?}"
+            );
+        }
+    }
+    assert_eq!(
+        report.corner_sector_range_deg[1],
+        report
+            .corner_sectors_deg
+            .iter()
+            .flatten()
+            .fold(0.0, |a: f64, &b| a.max(b))
+    );
+
     // 6 disk patches (checked by the stage) covering every working triangle exactly once.
     assert_eq!(map.faces.len(), 6);
     let total: usize = map.faces.iter().map(|f| f.solution.triangles.len()).sum();
@@ -553,4 +583,35 @@ fn folded_cotangent_maps_fall_back_to_mean_value_weights() {
         .iter()
         .any(|(s, d)| *s == StageId::MapPatches && d.code == "mean_value_fallback");
     assert!(diag);
+}
+
+/// The balanced departure cones (`curves.corner_cone_degrees`) narrow the widest corner sector
+/// on the paper's meshes: plain shortest paths leave sectors of up to ~300° (the corner
+/// copy's pillow hex is then inverted whatever the optimiser does); with the cones every
+/// sector is below 170°.
+#[test]
+fn corner_cones_balance_the_sectors() {
+    for name in [
+        "paper/duck_319.obj",
+        "paper/bunny_4833.obj",
+        "paper/cow_3661.obj",
+        "paper/fish_2674.obj",
+    ] {
+        let widest = |degrees: f64| {
+            let mut config = Config::paper_defaults();
+            config.curves.corner_cone_degrees = degrees;
+            let engine = mapped(name, config).unwrap();
+            let r = &engine.resources().patch_map.as_ref().unwrap().report;
+            (r.corner_sector_range_deg, r.relaxed_cones, r.cones_dropped)
+        };
+        let (off, relaxed_off, dropped_off) = widest(0.0);
+        let (on, _, dropped_on) = widest(25.0);
+        assert_eq!(
+            (relaxed_off, dropped_off, dropped_on),
+            (0, false, false),
+            "{name}"
+        );
+        assert!(on[1] < 170.0 && on[0] > 60.0, "{name}: cones {on:?}");
+        assert!(on[1] < off[1], "{name}: cones {on:?} vs plain {off:?}");
+    }
 }

@@ -37,6 +37,77 @@ pub struct TracedCurves {
     pub refinement_rounds: u32,
     /// The order the curves were traced in.
     pub order: [usize; 12],
+    /// Per cube corner, the three sector angles (degrees) between consecutive curves in the
+    /// cube's rotation order ([`corner_sectors`]); they sum to 360°.
+    pub corner_sectors_deg: [[f64; 3]; 8],
+    /// Curve ends whose departure cone had to be widened or dropped to find a route.
+    pub relaxed_cones: u32,
+    /// The departure cones blocked a curve altogether, so the curves were traced without them.
+    pub cones_dropped: bool,
+}
+
+/// Fan refinements per curve before its departure cone is widened.
+const CONE_SPLITS: u32 = 2;
+
+/// Radius (fraction of the distance to the nearest cube-neighbour corner) at which
+/// [`TracedCurves::corner_sectors_deg`] measures the curves' directions.
+pub const SECTOR_RADIUS: f64 = 0.15;
+
+/// The sector angles at every corner: for cube corner `ci` with rotation `[r0, r1, r2]`,
+/// entry `j` is the counter-clockwise angle (seen from outside, in the corner's tangent
+/// plane) from the curve towards `r_j` to the curve towards `r_{j+1}`, each curve's
+/// direction taken at its first vertex at distance ≥ `radius[ci]` from the corner.
+pub fn corner_sectors(
+    mesh: &WorkingMesh,
+    curves: &[Vec<u32>; 12],
+    corners: &[u32; 8],
+    radius: &[f64; 8],
+) -> [[f64; 3]; 8] {
+    let rotation = cube_rotation();
+    let traced: [Option<Vec<u32>>; 12] = std::array::from_fn(|k| Some(curves[k].clone()));
+    std::array::from_fn(|ci| {
+        let c = corners[ci];
+        let Some(frame) = corner_frame(mesh, c, radius[ci]) else {
+            return [f64::NAN; 3];
+        };
+        let pc = mesh.positions[c as usize];
+        let dir: Vec<Option<f64>> = rotation[ci]
+            .iter()
+            .map(|&to| {
+                let k = cube_edge(ci as u8, to)?;
+                let curve = traced[k].as_ref()?;
+                let v = departure_vertex(mesh, curve, EDGES[k][0] == ci as u8, pc, radius[ci])?;
+                Some(frame_angle(&frame, pc, mesh.positions[v as usize]))
+            })
+            .collect();
+        std::array::from_fn(|j| match (dir[j], dir[(j + 1) % 3]) {
+            (Some(a), Some(b)) => (b - a).rem_euclid(std::f64::consts::TAU).to_degrees(),
+            _ => f64::NAN,
+        })
+    })
+}
+
+/// The vertex of `curve` that gives its departure direction at the corner at `pc`: the first
+/// one at distance ≥ `r` (the curve's far end if none is); `forward` when the curve starts
+/// at that corner.
+fn departure_vertex(
+    mesh: &WorkingMesh,
+    curve: &[u32],
+    forward: bool,
+    pc: DVec3,
+    r: f64,
+) -> Option<u32> {
+    let far = |v: &u32| (mesh.positions[*v as usize] - pc).length() >= r;
+    if forward {
+        curve.iter().copied().find(far).or(curve.last().copied())
+    } else {
+        curve
+            .iter()
+            .rev()
+            .copied()
+            .find(far)
+            .or(curve.first().copied())
+    }
 }
 
 /// Per cube corner, its three neighbouring corners in counter-clockwise order seen from
@@ -189,21 +260,144 @@ fn sector(
     }
 }
 
+/// Balanced departure directions at the corners (see [`trace`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CornerCones {
+    /// Half-angle of the cone, in degrees; 0 switches the cones off.
+    pub degrees: f64,
+    /// Radius of the cone around a corner as a fraction of the distance to its nearest
+    /// cube-neighbour corner.
+    pub radius: f64,
+}
+
+impl CornerCones {
+    /// No cones: plain shortest paths inside the corner sectors.
+    pub const OFF: CornerCones = CornerCones {
+        degrees: 0.0,
+        radius: 0.0,
+    };
+}
+
+/// The tangent frame of corner `c`: outward unit normal (area-weighted over the triangles with
+/// a vertex within `r`, the ring at least) and two tangents `t1`, `t2 = n × t1`.
+fn corner_frame(mesh: &WorkingMesh, c: u32, r: f64) -> Option<[DVec3; 3]> {
+    let pc = mesh.positions[c as usize];
+    let mut n = DVec3::ZERO;
+    for t in &mesh.triangles {
+        let near = t.contains(&c)
+            || t.iter()
+                .any(|&v| (mesh.positions[v as usize] - pc).length() < r);
+        if near {
+            let [a, b, d] = t.map(|v| mesh.positions[v as usize]);
+            n += (b - a).cross(d - a);
+        }
+    }
+    let n = n.try_normalize()?;
+    let t1 = n.any_orthonormal_vector();
+    Some([n, t1, n.cross(t1)])
+}
+
+/// Angle (radians, counter-clockwise seen from outside) of `p − o` in the tangent frame.
+fn frame_angle(frame: &[DVec3; 3], o: DVec3, p: DVec3) -> f64 {
+    let d = p - o;
+    d.dot(frame[2]).atan2(d.dot(frame[1]))
+}
+
+/// |a − b| on the circle, in [0, π].
+fn angle_gap(a: f64, b: f64) -> f64 {
+    (a - b + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
+}
+
+/// The departure direction the curve of `edge` should take at corner `ci` (vertex `c`), given
+/// the curves already there: the first curve at a corner is free; the second leaves 120° from
+/// the first (on the side the cube's rotation prescribes), the third bisects the remaining
+/// sector. A traced curve's direction is that of its first vertex at distance ≥ `r` from the
+/// corner (its far end if none is).
+#[allow(clippy::too_many_arguments)]
+fn cone_target(
+    mesh: &WorkingMesh,
+    rotation: &[[u8; 3]; 8],
+    curves: &[Option<Vec<u32>>; 12],
+    frame: &[DVec3; 3],
+    ci: u8,
+    c: u32,
+    edge: usize,
+    r: f64,
+) -> Option<f64> {
+    let [p, q] = EDGES[edge];
+    let other = if p == ci { q } else { p };
+    let rot = rotation[ci as usize];
+    let j_new = rot.iter().position(|&x| x == other)?;
+    let pc = mesh.positions[c as usize];
+    let direction = |to: u8| -> Option<f64> {
+        let k = cube_edge(ci, to)?;
+        let curve = curves[k].as_ref()?;
+        let v = departure_vertex(mesh, curve, EDGES[k][0] == ci, pc, r)?;
+        Some(frame_angle(frame, pc, mesh.positions[v as usize]))
+    };
+    let before = direction(rot[(j_new + 2) % 3]);
+    let after = direction(rot[(j_new + 1) % 3]);
+    let third = std::f64::consts::TAU / 3.0;
+    match (before, after) {
+        (Some(b), Some(a)) => Some(b + (a - b).rem_euclid(std::f64::consts::TAU) / 2.0),
+        (Some(b), None) => Some(b + third),
+        (None, Some(a)) => Some(a - third),
+        (None, None) => None,
+    }
+}
+
 /// Traces the 12 curves between `corners` (input-vertex indices for C0..C7) on `mesh`.
+///
+/// With `cones` on, a curve leaving a corner that already has curves must stay, within
+/// `cones.radius` of the corner, inside a cone of half-angle `cones.degrees` around its
+/// balanced departure direction ([`cone_target`]), so the three sectors at every corner are
+/// close to 120° and the corner copies A'..H' of the pillow layer get well-shaped hexes.
+/// When no route exists inside the cone, the corner's fan is refined (twice at most), then the
+/// cone is doubled, then dropped. When the cones block a later curve altogether, the whole
+/// tracing is repeated without them ([`TracedCurves::cones_dropped`]).
 pub fn trace(
+    input_triangles: &[[u32; 3]],
+    mesh: WorkingMesh,
+    corners: [u32; 8],
+    max_rounds: u32,
+    cones: CornerCones,
+) -> Result<TracedCurves, MappingError> {
+    let off = cones.degrees <= 0.0 || cones.radius <= 0.0;
+    match trace_with(input_triangles, mesh.clone(), corners, max_rounds, cones) {
+        Err(MappingError::CurveBlocked { .. }) if !off => {
+            let mut traced =
+                trace_with(input_triangles, mesh, corners, max_rounds, CornerCones::OFF)?;
+            traced.cones_dropped = true;
+            Ok(traced)
+        }
+        other => other,
+    }
+}
+
+fn trace_with(
     input_triangles: &[[u32; 3]],
     mut mesh: WorkingMesh,
     corners: [u32; 8],
     max_rounds: u32,
+    cones: CornerCones,
 ) -> Result<TracedCurves, MappingError> {
     let rotation = cube_rotation();
     let corner_pos = corners.map(|v| mesh.positions[v as usize]);
     let order = trace_order(&corner_pos);
+    let nearest: [f64; 8] = std::array::from_fn(|ci| {
+        rotation[ci]
+            .iter()
+            .map(|&o| (corner_pos[ci] - corner_pos[o as usize]).length())
+            .fold(f64::INFINITY, f64::min)
+    });
+    let radius = nearest.map(|d| d * cones.radius);
     let mut curves: [Option<Vec<u32>>; 12] = Default::default();
     let mut rounds = 0u32;
+    let mut relaxed_cones = 0u32;
     let mut g = graph(&mesh);
     let mut dijkstra = Dijkstra::new(mesh.n_vertices());
     for &k in &order {
+        let mut cone_splits = 0u32;
         loop {
             let mut on_curve = vec![false; mesh.n_vertices()];
             for &c in &corners {
@@ -223,20 +417,71 @@ pub fn trace(
                 targets: &g.targets,
                 lengths: &g.lengths,
             };
-            let found = dijkstra.shortest_path(csr, a, b, |u, w| {
-                if u == a && !allowed_a.contains(&w) {
-                    return false;
+            // Balanced departure cones at both ends (off when the target is free).
+            let cone_at = |ci: u8, c: u32| -> Option<([DVec3; 3], f64, f64)> {
+                let r = radius[ci as usize];
+                if cones.degrees <= 0.0 || r <= 0.0 {
+                    return None;
                 }
-                if w == b {
-                    return allowed_b.contains(&u);
+                let frame = corner_frame(&mesh, c, r)?;
+                let target = cone_target(&mesh, &rotation, &curves, &frame, ci, c, k, r)?;
+                Some((frame, target, r))
+            };
+            let (cone_a, cone_b) = (cone_at(ca, a), cone_at(cb, b));
+            let base = cones.degrees.to_radians();
+            let mut found = None;
+            let mut split_for_cone = false;
+            for (tier, half) in [base, 2.0 * base, f64::INFINITY].into_iter().enumerate() {
+                if tier > 0 {
+                    if cone_splits < CONE_SPLITS {
+                        // Too coarse a fan to leave inside the cone: refine it first.
+                        split_for_cone = true;
+                        break;
+                    }
+                    relaxed_cones += u32::from(cone_a.is_some()) + u32::from(cone_b.is_some());
                 }
-                !on_curve[w as usize]
-            });
+                // The edge `u → w` respects the cone of corner `c` if it stays outside the
+                // cone's disc, or both its ends (but `c` itself) lie in the cone's directions:
+                // so the first vertex at distance ≥ r, which gives the curve's measured
+                // direction, is in the cone too.
+                let inside =
+                    |cone: &Option<([DVec3; 3], f64, f64)>, c: u32, u: u32, w: u32| match cone {
+                        Some((frame, target, r)) if half.is_finite() => {
+                            let pc = mesh.positions[c as usize];
+                            let near = |x: u32| (mesh.positions[x as usize] - pc).length() < *r;
+                            let aligned = |x: u32| {
+                                x == c
+                                    || angle_gap(
+                                        frame_angle(frame, pc, mesh.positions[x as usize]),
+                                        *target,
+                                    )
+                                    .abs()
+                                        <= half
+                            };
+                            !(near(u) || near(w)) || (aligned(u) && aligned(w))
+                        }
+                        _ => true,
+                    };
+                found = dijkstra.shortest_path(csr, a, b, |u, w| {
+                    if u == a && !allowed_a.contains(&w) {
+                        return false;
+                    }
+                    if w == b && !allowed_b.contains(&u) {
+                        return false;
+                    }
+                    (w == b || !on_curve[w as usize])
+                        && inside(&cone_a, a, u, w)
+                        && inside(&cone_b, b, u, w)
+                });
+                if found.is_some() || (cone_a.is_none() && cone_b.is_none()) {
+                    break;
+                }
+            }
             if let Some((path, _)) = found {
                 curves[k] = Some(path);
                 break;
             }
-            if rounds >= max_rounds {
+            if !split_for_cone && rounds >= max_rounds {
                 return Err(MappingError::CurveBlocked {
                     edge: k,
                     from: ca as usize,
@@ -250,10 +495,14 @@ pub fn trace(
                 !allowed.iter().any(|&w| w == other || !on_curve[w as usize])
             };
             let mut split: Vec<u32> = Vec::new();
-            // A corner sector without a free ring vertex: bisect the wedge triangles' outer
-            // edges only, which gives the corner a new free neighbour inside the sector.
-            for (allowed, wedge, other) in [(&allowed_a, &wedge_a, b), (&allowed_b, &wedge_b, a)] {
-                if blocked(allowed, other) {
+            // A corner sector without a free ring vertex (or, for a cone, without one in the
+            // cone's direction): bisect the wedge triangles' outer edges only, which gives
+            // the corner new free neighbours inside the sector.
+            for (allowed, wedge, other, cone) in [
+                (&allowed_a, &wedge_a, b, cone_a.is_some()),
+                (&allowed_b, &wedge_b, a, cone_b.is_some()),
+            ] {
+                if (split_for_cone && cone) || (!split_for_cone && blocked(allowed, other)) {
                     split.extend(
                         wedge
                             .windows(2)
@@ -290,15 +539,23 @@ pub fn trace(
             mesh = refined;
             g = graph(&mesh);
             dijkstra = Dijkstra::new(mesh.n_vertices());
+            if split_for_cone {
+                cone_splits += 1;
+            }
             rounds += 1;
         }
     }
     let curves = curves.map(|c| c.expect("invariant: every curve was traced"));
+    let measure = nearest.map(|d| d * SECTOR_RADIUS);
+    let corner_sectors_deg = corner_sectors(&mesh, &curves, &corners, &measure);
     Ok(TracedCurves {
         mesh,
         curves,
         refinement_rounds: rounds,
         order,
+        corner_sectors_deg,
+        relaxed_cones,
+        cones_dropped: false,
     })
 }
 

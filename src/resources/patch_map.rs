@@ -109,6 +109,15 @@ pub struct MappingReport {
     pub curve_edges: [usize; 12],
     /// Refinement rounds the curve tracer needed.
     pub refinement_rounds: u32,
+    /// Per cube corner, the three sector angles between its curves in degrees
+    /// (`mapping::curves::corner_sectors`; balanced = 120° each).
+    pub corner_sectors_deg: [[f64; 3]; 8],
+    /// Smallest and largest of those angles.
+    pub corner_sector_range_deg: [f64; 2],
+    /// Curve ends whose departure cone was widened or dropped.
+    pub relaxed_cones: u32,
+    /// Whether the cones blocked a curve, so all curves were traced without them.
+    pub cones_dropped: bool,
     /// Interior edges split before solving.
     pub split_edges: usize,
     /// All-boundary triangles split before solving.
