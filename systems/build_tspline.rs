@@ -8,7 +8,8 @@
 //! convention and the mirror rule at the irregular edges, finds every element's active
 //! functions (IEN) by a search with a geometric stop, and its Bézier boxes (theory §5.1).
 //! Each topology node is tied to its control point: an octree node or a pillow copy.
-//! Cost: O(elements · IEN size), parallel per element.
+//! Cost: O(elements · IEN size), parallel per element. Progress: one tick per node (knot
+//! intervals) and per element (IEN, Bézier boxes).
 
 use std::collections::HashMap;
 
@@ -56,7 +57,7 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
         .collect();
     let c_units = (qm.c * f64::from(UNIT)).round() as i64;
     let placement = Placement::from_octree_leaves(u32::from(MAX_LEVEL), &leaves, c_units)?;
-    let topology = TSplineTopology::build(&placement)?;
+    let topology = TSplineTopology::build_with_progress(&placement, ctx.progress)?;
     // Control points: octree nodes by key, copies by their original's key.
     let copy_of_original: HashMap<u32, u32> = qm
         .copy_of

@@ -8,7 +8,8 @@
 //! in homogeneous form), so the basis is exactly C0 there and unchanged (C2) elsewhere; then
 //! w^b = Σ w_i M[i,·] and w^b P^b = Σ w_i M[i,·] C_i with control points = the optimised
 //! T-mesh nodes and weights 1. A re-run replaces the previous Bézier entities.
-//! Cost: O(Bézier elements · IEN · 64), parallel per element.
+//! Cost: O(Bézier elements · IEN · 64), parallel per element. Progress: ticks per zone element
+//! in every zone round, per T-mesh element (Step A) and per Bézier element (rational form).
 
 use hecs::Entity;
 
@@ -17,7 +18,7 @@ use crate::components::{BezierCell, BezierGeometry, BezierOperator};
 use crate::config::Config;
 use crate::error::StageError;
 use crate::stage::{Ctx, StageDesc, StageId, StageKind, StageReport};
-use crate::tspline::extract;
+use crate::tspline::extract_with_progress;
 
 /// Descriptor.
 pub const DESC: StageDesc = StageDesc {
@@ -78,7 +79,7 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
         .control_points(world, qm)
         .ok_or(StageError::missing("control point"))?;
     let weights = vec![1.0; control.len()];
-    let extraction = extract(&model.topology, &control, &weights)?;
+    let extraction = extract_with_progress(&model.topology, &control, &weights, ctx.progress)?;
     let n = extraction.elements.len();
     world.spawn_batch(extraction.elements.into_iter().enumerate().map(|(i, b)| {
         (

@@ -26,6 +26,7 @@
 use glam::DVec3;
 
 use crate::bezier::element::{function_row, tricubic_basis, RationalBezier, N_TRICUBIC};
+use crate::progress::Progress;
 
 use super::error::TSplineError;
 use super::index::Views;
@@ -275,13 +276,16 @@ const FROZEN_TOL: f64 = 1e-12;
 fn zone_elements(
     topo: &TSplineTopology,
     views: &Views,
+    progress: &dyn Progress,
 ) -> Result<(Vec<bool>, Vec<Vec<WorkBox>>), TSplineError> {
     let n = topo.placement.side();
     let mut zone = zone_seed(topo);
     loop {
-        let zboxes = zone_boxes(topo, &zone);
+        let zboxes = zone_boxes(topo, &zone, progress);
         let ids: Vec<usize> = (0..zone.len()).filter(|&e| zone[e]).collect();
+        progress.start("zone rows: zone elements", ids.len() as u64);
         let per = crate::par::map(&ids, |&e| -> Result<Vec<WorkBox>, TSplineError> {
+            progress.inc(1);
             zboxes[e]
                 .iter()
                 .map(|&(lo, hi)| {
@@ -294,6 +298,7 @@ fn zone_elements(
                 })
                 .collect()
         });
+        progress.finish();
         let mut boxes = Vec::new();
         for list in per {
             boxes.extend(list?);
@@ -341,7 +346,11 @@ fn zone_elements(
 /// elements — is a whole face of both. A box is cut only where the boundary of a neighbour's
 /// face crosses the interior of its own face, so refinement stays local (it cascades only
 /// along the cut plane until it meets an aligned box boundary).
-fn zone_boxes(topo: &TSplineTopology, zone: &[bool]) -> Vec<Vec<([i64; 3], [i64; 3])>> {
+fn zone_boxes(
+    topo: &TSplineTopology,
+    zone: &[bool],
+    progress: &dyn Progress,
+) -> Vec<Vec<([i64; 3], [i64; 3])>> {
     let mut boxes: Vec<Vec<([i64; 3], [i64; 3])>> = (0..zone.len())
         .map(|e| {
             if zone[e] {
@@ -368,7 +377,9 @@ fn zone_boxes(topo: &TSplineTopology, zone: &[bool]) -> Vec<Vec<([i64; 3], [i64;
             .collect();
         // Cuts (element, box, axis, coordinate).
         let mut cuts: Vec<(usize, usize, usize, i64)> = Vec::new();
+        progress.start("zone split: changed elements", zone_ids.len() as u64);
         let inner = crate::par::map(&zone_ids, |&e| {
+            progress.inc(1);
             let list = &boxes[e];
             let mut out = Vec::new();
             for i in 0..list.len() {
@@ -424,6 +435,7 @@ fn zone_boxes(topo: &TSplineTopology, zone: &[bool]) -> Vec<Vec<([i64; 3], [i64;
             out
         });
         cuts.extend(across.into_iter().flatten());
+        progress.finish();
         if cuts.is_empty() {
             break;
         }
@@ -655,6 +667,19 @@ pub fn extract(
     control: &[DVec3],
     weights: &[f64],
 ) -> Result<Extraction, TSplineError> {
+    extract_with_progress(topo, control, weights, &crate::progress::NoProgress)
+}
+
+/// [`extract`], ticking `progress` per zone element in every round of the zone's fixpoint and
+/// of its conforming split, per T-mesh element in Step A and per Bézier element in the
+/// rational Bézier form (one [`Progress::start`] per loop; the reconciliation pass does not
+/// tick). Progress never changes the result.
+pub fn extract_with_progress(
+    topo: &TSplineTopology,
+    control: &[DVec3],
+    weights: &[f64],
+    progress: &dyn Progress,
+) -> Result<Extraction, TSplineError> {
     if control.len() != topo.nodes.len() || weights.len() != topo.nodes.len() {
         return Err(TSplineError::ControlCount {
             nodes: topo.nodes.len(),
@@ -665,11 +690,13 @@ pub fn extract(
     let els = topo.placement.elements();
     let n = topo.placement.side();
     let views = Views::new(&topo.placement);
-    let (zone, mut zone_work) = zone_elements(topo, &views)?;
+    let (zone, mut zone_work) = zone_elements(topo, &views, progress)?;
     let n_step_a_boxes: usize = topo.bezier.iter().map(Vec::len).sum();
     // Step A outside the zone, parallel over T-mesh elements (the zone's conformingly split
     // boxes and their rows come from `zone_elements`).
+    progress.start("Step A rows: elements", els.len() as u64);
     let per_elem = crate::par::map_range(els.len(), |e| -> Result<Vec<WorkBox>, TSplineError> {
+        progress.inc(1);
         if zone[e] {
             return Ok(Vec::new());
         }
@@ -685,6 +712,7 @@ pub fn extract(
             })
             .collect()
     });
+    progress.finish();
     let mut boxes: Vec<WorkBox> = Vec::new();
     let mut first = Vec::with_capacity(els.len() + 1);
     for (e, list) in per_elem.into_iter().enumerate() {
@@ -705,7 +733,9 @@ pub fn extract(
     };
     reconcile(topo, &views, &zone, n, &mut boxes, &mut stats)?;
     // Rational Bézier form, parallel over Bézier elements.
+    progress.start("rational Bézier form: Bézier elements", boxes.len() as u64);
     let built = crate::par::map_range(boxes.len(), |i| {
+        progress.inc(1);
         let b = &boxes[i];
         let mut op = Vec::with_capacity(b.rows.len() * N_TRICUBIC);
         let mut w = Vec::with_capacity(b.rows.len());
@@ -723,6 +753,7 @@ pub fn extract(
                 source,
             })
     });
+    progress.finish();
     let mut elements = Vec::with_capacity(boxes.len());
     for (b, r) in boxes.into_iter().zip(built) {
         let (operator, bezier) = r?;

@@ -44,8 +44,8 @@ pub use conflicts::{
 };
 pub use error::TSplineError;
 pub use extract::{
-    apply_xform, bernstein64, bezier_faces, extract, node_sources, polynomial_jet, BezierElement,
-    BezierFace, Extraction, ExtractionStats, NodeSource,
+    apply_xform, bernstein64, bezier_faces, extract, extract_with_progress, node_sources,
+    polynomial_jet, BezierElement, BezierFace, Extraction, ExtractionStats, NodeSource,
 };
 pub use ien::{HolonomyFlag, IenEntry, InteriorFace, STOP_HOPS};
 pub use knots::KnotIntervals;
@@ -141,6 +141,15 @@ impl TSplineTopology {
     /// an element) is split into boxes. The `Result` is kept so that callers need not change
     /// when a check is added.
     pub fn build(placement: &Placement) -> Result<TSplineTopology, TSplineError> {
+        TSplineTopology::build_with_progress(placement, &crate::progress::NoProgress)
+    }
+
+    /// [`TSplineTopology::build`], ticking `progress` once per node (knot intervals) and once
+    /// per element (IEN and Bézier boxes). Progress never changes the result.
+    pub fn build_with_progress(
+        placement: &Placement,
+        progress: &dyn crate::progress::Progress,
+    ) -> Result<TSplineTopology, TSplineError> {
         let n = placement.side();
         let els = placement.elements();
         let views = Views::new(placement);
@@ -182,7 +191,9 @@ impl TSplineTopology {
             .zip(&irregular_iv)
             .map(|(&(node, e, _), &iv)| ((node, e), iv))
             .collect();
+        progress.start("knot intervals: nodes", table.nodes.len() as u64);
         let intervals = crate::par::map_range(table.nodes.len(), |i| {
+            progress.inc(1);
             let nd = &table.nodes[i];
             if nd.kind.is_irregular() {
                 irregular[&(i as u32, first_elem[i])]
@@ -191,6 +202,7 @@ impl TSplineTopology {
                 knots::node_intervals(views.of(nd.chart), nd.position, placement, &mut scratch)
             }
         });
+        progress.finish();
         let adjacency = ien::build_adjacency(placement, &views);
         let reach = ien::element_reach(&table.corners, &table.nodes, &intervals, &irregular);
         let ctx = ien::IenCtx {
@@ -204,11 +216,14 @@ impl TSplineTopology {
             side: n,
             c: placement.c_units(),
         };
+        progress.start("IEN and Bézier boxes: elements", els.len() as u64);
         let per_elem = crate::par::map_range(els.len(), |e| {
+            progress.inc(1);
             let (list, flags) = ien::element_ien(e, &ctx);
             let boxes = bezier_cells::bezier_cells(&els[e], &list);
             (list, flags, boxes)
         });
+        progress.finish();
         let mut ien_all = Vec::with_capacity(els.len());
         let mut bezier = Vec::with_capacity(els.len());
         let mut holonomy = Vec::new();
