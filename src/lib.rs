@@ -52,6 +52,7 @@ pub mod report;
 pub mod resources;
 pub mod stage;
 pub mod state;
+pub mod table1;
 pub mod tspline;
 
 /// The pipeline stages, one file each (pulled in from the top-level `systems/` folder, the way

@@ -1,4 +1,4 @@
-//! The `tsolid` command line: `build`, `rerun`, `check`, `stages`.
+//! The `tsolid` command line: `build`, `rerun`, `check`, `stages`, `table1`.
 //!
 //! Exit codes: 0 success, 1 input defect (bad mesh or unreadable file, or a resource limit
 //! such as `--max-elements` that this input exceeds), 2 usage or config error, 3 internal error.
@@ -45,6 +45,32 @@ enum Command {
     },
     /// List the stages in order with what each reads and writes.
     Stages,
+    /// Reproduce the paper's Table 1: run the five paper-sized meshes of DIR with the spline
+    /// stages on and print the measured figures beside the published ones (Markdown).
+    Table1(Table1Args),
+}
+
+#[derive(clap::Args)]
+struct Table1Args {
+    /// Folder holding duck_319.obj, fish_2674.obj, egea_4500.obj, bunny_4833.obj and
+    /// cow_3661.obj (e.g. tests/data/meshes/paper).
+    dir: PathBuf,
+    /// Set any config value for every run, e.g. `--set optimize.max_sweeps=3` (repeatable;
+    /// `spline.enabled` is always true).
+    #[arg(long = "set", value_name = "SECTION.KEY=VALUE")]
+    set: Vec<String>,
+    /// Also write the Markdown table to this file.
+    #[arg(short, long, value_name = "OUT_MD")]
+    out: Option<PathBuf>,
+    /// Also write the table as JSON to this file.
+    #[arg(long, value_name = "OUT_JSON")]
+    json: Option<PathBuf>,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// No progress bars or per-model lines (the table is still printed).
+    #[arg(long, short)]
+    quiet: bool,
 }
 
 #[derive(clap::Args, Default)]
@@ -140,6 +166,7 @@ fn main() -> ExitCode {
             stages();
             Ok(())
         }
+        Command::Table1(args) => table1(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -147,8 +174,17 @@ fn main() -> ExitCode {
             eprintln!("error: {err:#}");
             let code = err
                 .chain()
-                .find_map(|cause| cause.downcast_ref::<Error>())
-                .map_or(3, Error::exit_code);
+                .find_map(|cause| {
+                    cause
+                        .downcast_ref::<Error>()
+                        .map(Error::exit_code)
+                        .or_else(|| {
+                            cause
+                                .downcast_ref::<tsolid::table1::Table1Error>()
+                                .map(tsolid::table1::Table1Error::exit_code)
+                        })
+                })
+                .unwrap_or(3);
             ExitCode::from(code as u8)
         }
     }
@@ -445,6 +481,60 @@ fn check(path: &Path) -> anyhow::Result<()> {
         }
     }
     println!("ok: closed genus-0 2-manifold, outward oriented");
+    Ok(())
+}
+
+/// `tsolid table1`: exit 0 when every model ran, 3 when some failed (their rows say why, the
+/// table is still printed and written), 1 when a mesh file is missing, 2 for a bad `--set`.
+fn table1(args: &Table1Args) -> anyhow::Result<()> {
+    let mut config = Config::paper_defaults();
+    config.spline.enabled = true;
+    apply_sets(&mut config, &args.set)?;
+    let pool = args
+        .threads
+        .map(tsolid::par::thread_pool)
+        .transpose()
+        .context("cannot start the thread pool")?;
+    let bars = !args.quiet && std::io::stderr().is_terminal();
+    let mut prepare = |engine: &mut Engine| {
+        if let Some(pool) = &pool {
+            engine.set_thread_pool(Arc::clone(pool));
+        }
+        if bars {
+            engine.set_progress(Arc::new(bars::Bars::default()));
+        }
+        if !args.quiet {
+            if let Some(info) = engine.input_info() {
+                eprintln!("table1: running {}", info.file);
+            }
+        }
+    };
+    let table = tsolid::table1::run(
+        &args.dir,
+        &tsolid::table1::PAPER_TABLE_1,
+        &config,
+        &mut prepare,
+    )?;
+    let markdown = table.to_markdown();
+    print!("{markdown}");
+    if let Some(path) = &args.out {
+        tsolid::io::write_atomic(path, markdown.as_bytes()).map_err(|source| Error::Write {
+            path: path.clone(),
+            source,
+        })?;
+    }
+    if let Some(path) = &args.json {
+        let text =
+            serde_json::to_string_pretty(&table.to_json()).context("cannot serialise the table")?;
+        tsolid::io::write_atomic(path, text.as_bytes()).map_err(|source| Error::Write {
+            path: path.clone(),
+            source,
+        })?;
+    }
+    let failed = table.failures();
+    if failed > 0 {
+        anyhow::bail!("{failed} of {} models failed", table.rows.len());
+    }
     Ok(())
 }
 

@@ -320,3 +320,36 @@ fn output_files_are_identical_for_one_two_and_four_threads() {
     }
     let _ = std::fs::remove_dir_all(&root);
 }
+
+#[test]
+fn table1_names_the_missing_mesh_and_writes_nothing() {
+    let dir = scratch("table1-missing");
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    std::fs::copy(
+        common::data_path("meshes/paper/duck_319.obj"),
+        dir.join("duck_319.obj"),
+    )
+    .expect("copy mesh");
+    let md = dir.join("table1.md");
+    let output = tsolid()
+        .args(["table1", "--quiet", "-o"])
+        .arg(&md)
+        .arg(&dir)
+        .output()
+        .expect("binary runs");
+    assert_eq!(output.status.code(), Some(1));
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(
+        stderr.contains(&dir.join("fish_2674.obj").display().to_string()),
+        "{stderr}"
+    );
+    assert!(!md.exists());
+    // A bad --set is a config error (exit 2), before any mesh is read.
+    let output = tsolid()
+        .args(["table1", "--quiet", "--set", "optimize.no_such_key=1"])
+        .arg(&dir)
+        .output()
+        .expect("binary runs");
+    assert_eq!(output.status.code(), Some(2));
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -42,6 +42,41 @@ pub fn gauss_scaled_jacobians(element: &RationalBezier) -> [f64; 8] {
     gauss_points().map(|s| scaled_jacobian(element.eval_with_jacobian(s).1))
 }
 
+/// Four-point Gauss–Legendre rule on [0,1]: (points, weights).
+const GAUSS4: ([f64; 4], [f64; 4]) = (
+    [
+        0.069_431_844_202_973_71,
+        0.330_009_478_207_571_9,
+        0.669_990_521_792_428_1,
+        0.930_568_155_797_026_3,
+    ],
+    [
+        0.173_927_422_568_726_9,
+        0.326_072_577_431_273_1,
+        0.326_072_577_431_273_1,
+        0.173_927_422_568_726_9,
+    ],
+);
+
+/// Signed volume ∫ det J over the element by the 4×4×4 Gauss–Legendre rule (exact up to degree
+/// 7 per direction: exact for trilinear geometry; a polynomial tricubic's det J has degree 8, a
+/// rational one is not polynomial, so in general this is a quadrature approximation).
+/// Inverted parts count negative. The points are interior, so zero-weight boundary faces need
+/// no cancellation. Summed in a fixed order.
+pub fn volume(element: &RationalBezier) -> f64 {
+    let (x, w) = GAUSS4;
+    let mut sum = 0.0;
+    for k in 0..4 {
+        for j in 0..4 {
+            for i in 0..4 {
+                let s = DVec3::new(x[i], x[j], x[k]);
+                sum += w[i] * w[j] * w[k] * element.eval_with_jacobian(s).1.determinant();
+            }
+        }
+    }
+    sum
+}
+
 /// Bernstein coefficients of det[H, ∂₀H, ∂₁H, ∂₂H] with H = (W, W·x, W·y, W·z) given as four
 /// tensor polynomials of equal degrees p (every p_d ≥ 1); the result has degrees 4p−1.
 ///
@@ -367,6 +402,23 @@ pub fn element_quality(element: &RationalBezier, max_depth: u32) -> ElementQuali
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn volume_of_an_affine_box_and_of_a_curved_element() {
+        // x = (2ξ, 3η, 0.5ζ) + shear: volume 3 exactly.
+        let affine = lattice(|a, b, c| DVec3::new(2.0 * a + 0.3 * b, 3.0 * b, 0.5 * c + 0.1 * a));
+        assert!((volume(&affine) - 3.0).abs() < 1e-14, "{}", volume(&affine));
+        // x = (ξ, η, ζ(1 + ξη)) has det J = 1 + ξη, degree 1 per direction: volume 1.25.
+        let curved = lattice(|a, b, c| DVec3::new(a, b, c * (1.0 + a * b)));
+        assert!(
+            (volume(&curved) - 1.25).abs() < 1e-14,
+            "{}",
+            volume(&curved)
+        );
+        // Mirrored: negative.
+        let mirrored = lattice(|a, b, c| DVec3::new(-a, b, c));
+        assert!((volume(&mirrored) + 1.0).abs() < 1e-14);
+    }
 
     fn lattice(f: impl Fn(f64, f64, f64) -> DVec3) -> RationalBezier {
         let mut points = Vec::new();

@@ -1,11 +1,13 @@
 //! Rational Bézier elements of the extracted T-spline: construction from extraction operators
-//! (seed Eq. 7–11), Jacobian quality and certificate (Eq. 12, docs/tspline-theory.md §6.5), and
-//! the VTK Bézier hexahedron output (docs/formats.md §1).
+//! (seed Eq. 7–11), Jacobian quality, certificate and volume (Eq. 12, docs/tspline-theory.md
+//! §6.5), the VTK Bézier hexahedron output (docs/formats.md §1), and the sampled boundary
+//! surface with two-sided distances to a mesh (`fidelity`).
 //!
 //! Pure kernels (no hecs): the `extract_bezier` / `check_jacobians` stages call
 //! [`analyze_element`] per Bézier element, in parallel through [`crate::par`].
 
 pub mod element;
+pub mod fidelity;
 pub mod jacobian;
 pub mod vtk;
 pub mod vtk_order;

@@ -1,0 +1,354 @@
+//! Boundary fidelity of the extracted solid: the boundary surface sampled from the Bézier
+//! elements, and sampled two-sided distances between it and a triangle mesh.
+//!
+//! Under the B0 boundary convention (docs/tspline-theory.md §2.4) every basis function
+//! vanishes on ∂Ω, so the boundary faces of the solid are exactly the element faces on which
+//! all homogeneous Bernstein coefficients vanish: [`RationalBezier::cancelled_homogeneous`]
+//! flags them, and the cancelled element (finite there) is evaluated on an n×n grid of each.
+//!
+//! The distances are sampled, not exact: solid → mesh measures every boundary sample against
+//! the mesh triangles (a lower bound of the one-sided Hausdorff distance, tight as n grows);
+//! mesh → solid measures every mesh vertex against the triangulated sample grids (an upper
+//! bound of the vertex's distance to the sampled patches, up to the chord error of the grid).
+
+use glam::DVec3;
+
+use super::element::{BezierError, RationalBezier};
+use crate::octree::surface_error::point_triangle_distance;
+
+/// The sampled boundary surface: points and the triangles of each face's grid.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct BoundarySamples {
+    /// Sample points, `n²` per boundary face, in element order.
+    pub points: Vec<DVec3>,
+    /// Two triangles per grid cell (indices into `points`).
+    pub triangles: Vec<[u32; 3]>,
+    /// Boundary faces found.
+    pub faces: usize,
+}
+
+/// Samples the boundary faces (all-zero homogeneous faces) of `elements` on an `n × n` grid
+/// (`n ≥ 2`, corners included). Errors if a cancelled element is not finite on its face.
+pub fn boundary_samples(
+    elements: &[RationalBezier],
+    n: usize,
+) -> Result<BoundarySamples, BezierError> {
+    let n = n.max(2);
+    let per = crate::par::map(elements, |b| -> Result<Vec<Vec<DVec3>>, BezierError> {
+        let (_, faces) = b.cancelled_homogeneous();
+        if !faces.iter().flatten().any(|&f| f) {
+            return Ok(Vec::new());
+        }
+        let (cancelled, faces) = b.cancel_zero_faces()?;
+        let mut out = Vec::new();
+        for (dir, sides) in faces.iter().enumerate() {
+            for (side, &on) in sides.iter().enumerate() {
+                if !on {
+                    continue;
+                }
+                let (u, v) = ((dir + 1) % 3, (dir + 2) % 3);
+                let mut grid = Vec::with_capacity(n * n);
+                for j in 0..n {
+                    for i in 0..n {
+                        let mut s = DVec3::ZERO;
+                        s[dir] = side as f64;
+                        s[u] = i as f64 / (n - 1) as f64;
+                        s[v] = j as f64 / (n - 1) as f64;
+                        let p = cancelled.eval(s);
+                        if !p.is_finite() {
+                            return Err(BezierError::NonFinite { row: i + n * j });
+                        }
+                        grid.push(p);
+                    }
+                }
+                out.push(grid);
+            }
+        }
+        Ok(out)
+    });
+    let mut samples = BoundarySamples::default();
+    for grids in per {
+        for grid in grids? {
+            let base = samples.points.len() as u32;
+            let at = |i: usize, j: usize| base + (i + n * j) as u32;
+            for j in 0..n - 1 {
+                for i in 0..n - 1 {
+                    samples
+                        .triangles
+                        .push([at(i, j), at(i + 1, j), at(i + 1, j + 1)]);
+                    samples
+                        .triangles
+                        .push([at(i, j), at(i + 1, j + 1), at(i, j + 1)]);
+                }
+            }
+            samples.points.extend(grid);
+            samples.faces += 1;
+        }
+    }
+    Ok(samples)
+}
+
+/// Sampled two-sided distance between two surfaces (model units).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SurfaceDistance {
+    /// Largest distance from a sample of A to surface B.
+    pub a_to_b_max: f64,
+    /// Mean of those distances.
+    pub a_to_b_mean: f64,
+    /// Largest distance from a vertex of B to the sampled surface A.
+    pub b_to_a_max: f64,
+    /// Mean of those distances.
+    pub b_to_a_mean: f64,
+}
+
+impl SurfaceDistance {
+    /// The (sampled) Hausdorff distance: the larger of the two maxima.
+    pub fn hausdorff(&self) -> f64 {
+        self.a_to_b_max.max(self.b_to_a_max)
+    }
+}
+
+/// A uniform grid of triangles for nearest-triangle distance queries.
+struct TriangleGrid<'a> {
+    positions: &'a [DVec3],
+    triangles: &'a [[u32; 3]],
+    lo: DVec3,
+    h: f64,
+    dims: [usize; 3],
+    /// Per cell (x fastest), the triangles whose bounding box meets it.
+    cells: Vec<Vec<u32>>,
+}
+
+impl<'a> TriangleGrid<'a> {
+    /// A grid over `bounds` (which must contain every query point and triangle) with about
+    /// one cell per triangle (at most 128 per axis).
+    fn new(positions: &'a [DVec3], triangles: &'a [[u32; 3]], bounds: [DVec3; 2]) -> Self {
+        let extent = (bounds[1] - bounds[0]).max(DVec3::splat(1e-300));
+        let volume = extent.x * extent.y * extent.z;
+        let target = triangles.len().max(1) as f64;
+        let mut h = (volume / target).cbrt();
+        if !(h.is_finite() && h > 0.0) {
+            h = extent.max_element();
+        }
+        h = h.max(extent.max_element() / 128.0);
+        let dims = [0, 1, 2].map(|k| ((extent[k] / h).ceil() as usize).clamp(1, 128));
+        let mut cells: Vec<Vec<u32>> = vec![Vec::new(); dims[0] * dims[1] * dims[2]];
+        let mut grid = TriangleGrid {
+            positions,
+            triangles,
+            lo: bounds[0],
+            h,
+            dims,
+            cells: Vec::new(),
+        };
+        for (t, tri) in triangles.iter().enumerate() {
+            let p = tri.map(|v| positions[v as usize]);
+            let a = grid.cell_of(p[0].min(p[1]).min(p[2]));
+            let b = grid.cell_of(p[0].max(p[1]).max(p[2]));
+            for z in a[2]..=b[2] {
+                for y in a[1]..=b[1] {
+                    for x in a[0]..=b[0] {
+                        cells[x + dims[0] * (y + dims[1] * z)].push(t as u32);
+                    }
+                }
+            }
+        }
+        grid.cells = cells;
+        grid
+    }
+
+    fn cell_of(&self, p: DVec3) -> [usize; 3] {
+        [0, 1, 2].map(|k| {
+            let c = ((p[k] - self.lo[k]) / self.h).floor();
+            if c.is_nan() || c < 0.0 {
+                0
+            } else {
+                (c as usize).min(self.dims[k] - 1)
+            }
+        })
+    }
+
+    /// Distance from `p` to the nearest triangle (rings of cells around p's cell until no
+    /// unvisited cell can hold a closer one).
+    fn distance(&self, p: DVec3) -> f64 {
+        let c = self.cell_of(p);
+        let max_ring = self.dims.iter().copied().max().unwrap_or(1);
+        let mut best = f64::INFINITY;
+        for r in 0..=max_ring {
+            let lo = c.map(|v| v.saturating_sub(r));
+            let hi = [0, 1, 2].map(|k| (c[k] + r).min(self.dims[k] - 1));
+            for z in lo[2]..=hi[2] {
+                for y in lo[1]..=hi[1] {
+                    for x in lo[0]..=hi[0] {
+                        let ring = [x, y, z]
+                            .iter()
+                            .zip(&c)
+                            .map(|(&a, &b)| a.abs_diff(b))
+                            .max()
+                            .unwrap_or(0);
+                        if ring != r {
+                            continue;
+                        }
+                        for &t in &self.cells[x + self.dims[0] * (y + self.dims[1] * z)] {
+                            let [a, b, cc] =
+                                self.triangles[t as usize].map(|v| self.positions[v as usize]);
+                            best = best.min(point_triangle_distance(p, a, b, cc));
+                        }
+                    }
+                }
+            }
+            // Every triangle not yet seen lies in cells beyond ring r: at least r·h away.
+            if best <= r as f64 * self.h {
+                break;
+            }
+        }
+        best
+    }
+}
+
+fn bounds_of(points: &[DVec3]) -> [DVec3; 2] {
+    points.iter().fold(
+        [DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)],
+        |[lo, hi], &p| [lo.min(p), hi.max(p)],
+    )
+}
+
+/// Sampled two-sided distance between surface A (`a` samples with their triangles) and the
+/// triangle mesh B (`b_positions`, `b_triangles`): A's points against B's triangles and B's
+/// vertices against A's triangles. Parallel per query point; maxima and fixed-chunk means,
+/// so the result does not depend on the thread count. Empty inputs give 0.
+pub fn surface_distance(
+    a_points: &[DVec3],
+    a_triangles: &[[u32; 3]],
+    b_positions: &[DVec3],
+    b_triangles: &[[u32; 3]],
+) -> SurfaceDistance {
+    let zero = SurfaceDistance {
+        a_to_b_max: 0.0,
+        a_to_b_mean: 0.0,
+        b_to_a_max: 0.0,
+        b_to_a_mean: 0.0,
+    };
+    if a_points.is_empty() || a_triangles.is_empty() || b_triangles.is_empty() {
+        return zero;
+    }
+    let [alo, ahi] = bounds_of(a_points);
+    let [blo, bhi] = bounds_of(b_positions);
+    let bounds = [alo.min(blo), ahi.max(bhi)];
+    let one_side = |queries: &[DVec3], grid: &TriangleGrid<'_>| -> (f64, f64) {
+        let d = crate::par::map(queries, |&p| grid.distance(p));
+        let max = d.iter().copied().fold(0.0, f64::max);
+        let mean = crate::par::chunked_sum(d.len(), |i| d[i]) / d.len() as f64;
+        (max, mean)
+    };
+    let b_grid = TriangleGrid::new(b_positions, b_triangles, bounds);
+    let (a_to_b_max, a_to_b_mean) = one_side(a_points, &b_grid);
+    let a_grid = TriangleGrid::new(a_points, a_triangles, bounds);
+    let (b_to_a_max, b_to_a_mean) = one_side(b_positions, &a_grid);
+    SurfaceDistance {
+        a_to_b_max,
+        a_to_b_mean,
+        b_to_a_max,
+        b_to_a_mean,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn octahedron() -> (Vec<DVec3>, Vec<[u32; 3]>) {
+        let p = vec![
+            DVec3::X,
+            -DVec3::X,
+            DVec3::Y,
+            -DVec3::Y,
+            DVec3::Z,
+            -DVec3::Z,
+        ];
+        let t = vec![
+            [0, 2, 4],
+            [2, 1, 4],
+            [1, 3, 4],
+            [3, 0, 4],
+            [2, 0, 5],
+            [1, 2, 5],
+            [3, 1, 5],
+            [0, 3, 5],
+        ];
+        (p, t)
+    }
+
+    #[test]
+    fn grid_distance_equals_brute_force() {
+        let (p, t) = octahedron();
+        let grid = TriangleGrid::new(&p, &t, [DVec3::splat(-3.0), DVec3::splat(3.0)]);
+        for k in 0..200 {
+            let f = k as f64;
+            let q = DVec3::new(
+                2.9 * (0.37 * f).sin(),
+                2.9 * (0.91 * f + 1.0).sin(),
+                2.9 * (1.73 * f + 2.0).sin(),
+            );
+            let brute = t
+                .iter()
+                .map(|tri| {
+                    let [a, b, c] = tri.map(|v| p[v as usize]);
+                    point_triangle_distance(q, a, b, c)
+                })
+                .fold(f64::INFINITY, f64::min);
+            assert_eq!(grid.distance(q), brute, "{q}");
+        }
+    }
+
+    #[test]
+    fn a_surface_has_distance_zero_to_itself_and_a_shifted_copy_its_shift() {
+        let (p, t) = octahedron();
+        let d = surface_distance(&p, &t, &p, &t);
+        assert_eq!(d.hausdorff(), 0.0);
+        let shifted: Vec<DVec3> = p.iter().map(|&x| x * 1.1).collect();
+        let d = surface_distance(&shifted, &t, &p, &t);
+        // Vertex (1.1, 0, 0) is 0.1 from the octahedron's vertex (1, 0, 0); the face
+        // distance of a scaled octahedron is 0.1/√3 at face centres.
+        assert!((d.a_to_b_max - 0.1).abs() < 1e-12, "{d:?}");
+        assert!(d.b_to_a_max > 0.1 / 3f64.sqrt() - 1e-12, "{d:?}");
+        assert!(d.b_to_a_max <= 0.1 + 1e-12, "{d:?}");
+    }
+
+    #[test]
+    fn boundary_faces_of_a_zero_weight_face_element() {
+        // The unit cube x(s) = s with homogeneous components multiplied by (1 − s_2): the
+        // weights and weighted points vanish on the face s_2 = 1 (a removable factor).
+        // Bernstein coefficients (degree 3) of 1 − s: 1, 2/3, 1/3, 0; of (1 − s)·s: 0, 1/3,
+        // 1/3, 0; of s: k/3.
+        let w = [1.0, 2.0 / 3.0, 1.0 / 3.0, 0.0];
+        let wz = [0.0, 1.0 / 3.0, 1.0 / 3.0, 0.0];
+        let mut weights = Vec::new();
+        let mut weighted_points = Vec::new();
+        for k in 0..4 {
+            for j in 0..4 {
+                for i in 0..4 {
+                    weights.push(w[k]);
+                    weighted_points.push(DVec3::new(
+                        w[k] * i as f64 / 3.0,
+                        w[k] * j as f64 / 3.0,
+                        wz[k],
+                    ));
+                }
+            }
+        }
+        let b = RationalBezier {
+            degrees: [3, 3, 3],
+            weights,
+            weighted_points,
+        };
+        let samples = boundary_samples(&[b], 3).expect("finite face");
+        assert_eq!(samples.faces, 1);
+        assert_eq!(samples.points.len(), 9);
+        assert_eq!(samples.triangles.len(), 8);
+        for (idx, p) in samples.points.iter().enumerate() {
+            let expected = DVec3::new((idx % 3) as f64 / 2.0, (idx / 3) as f64 / 2.0, 1.0);
+            assert!((*p - expected).length() < 1e-12, "{p} vs {expected}");
+        }
+    }
+}
