@@ -172,9 +172,11 @@ impl Diagnostic {
 }
 
 impl<'de> serde::Deserialize<'de> for Diagnostic {
-    /// Reads a diagnostic back from a state file. The code is interned: each distinct code
-    /// string is leaked once per process (codes are a small closed set of short words), so
-    /// `code` stays `&'static str`.
+    /// Reads a diagnostic back from a state file. The code must look like a code (1 to
+    /// [`MAX_CODE_LEN`] bytes of `a-z`, `0-9`, `_`); the codes of this crate
+    /// ([`KNOWN_CODES`]) map to their literals, any other code is interned: leaked once per
+    /// process, at most [`MAX_INTERNED_CODES`] of them (so `code` stays `&'static str` and a
+    /// stream of crafted state files cannot grow the process without bound).
     fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
         #[derive(serde::Deserialize)]
         struct Owned {
@@ -183,30 +185,115 @@ impl<'de> serde::Deserialize<'de> for Diagnostic {
         }
         let owned = Owned::deserialize(d)?;
         Ok(Diagnostic {
-            code: intern(owned.code),
+            code: intern(owned.code).map_err(serde::de::Error::custom)?,
             message: owned.message,
         })
     }
 }
 
-fn intern(code: String) -> &'static str {
+/// The diagnostic codes this crate emits (a test checks the sources against this list).
+pub static KNOWN_CODES: &[&str] = &[
+    "welded_vertices",
+    "unreferenced_vertices",
+    "flipped_inward_mesh",
+    "refine_level_cap",
+];
+
+/// The longest diagnostic code a state file may hold.
+pub const MAX_CODE_LEN: usize = 64;
+
+/// How many codes outside [`KNOWN_CODES`] one process interns (later ones are refused).
+pub const MAX_INTERNED_CODES: usize = 256;
+
+fn intern(code: String) -> Result<&'static str, String> {
     use std::collections::HashSet;
     use std::sync::{Mutex, OnceLock};
+    let well_formed = !code.is_empty()
+        && code.len() <= MAX_CODE_LEN
+        && code
+            .bytes()
+            .all(|b| b.is_ascii_lowercase() || b.is_ascii_digit() || b == b'_');
+    if !well_formed {
+        let shown: String = code.chars().take(MAX_CODE_LEN).collect();
+        return Err(format!(
+            "diagnostic code {shown:?} ({} bytes) is not 1 to {MAX_CODE_LEN} bytes of a-z, 0-9, _",
+            code.len()
+        ));
+    }
+    if let Some(&known) = KNOWN_CODES.iter().find(|&&k| k == code) {
+        return Ok(known);
+    }
     static CODES: OnceLock<Mutex<HashSet<&'static str>>> = OnceLock::new();
     let mut codes = CODES
         .get_or_init(Default::default)
         .lock()
         .unwrap_or_else(|poisoned| poisoned.into_inner());
-    if let Some(&known) = codes.get(code.as_str()) {
-        return known;
+    if let Some(&seen) = codes.get(code.as_str()) {
+        return Ok(seen);
+    }
+    if codes.len() >= MAX_INTERNED_CODES {
+        return Err(format!(
+            "diagnostic code {code:?} is unknown, and this process already holds {MAX_INTERNED_CODES} unknown codes"
+        ));
     }
     let leaked: &'static str = Box::leak(code.into_boxed_str());
     codes.insert(leaked);
-    leaked
+    Ok(leaked)
 }
 
 impl std::fmt::Display for Diagnostic {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(f, "{}: {}", self.code, self.message)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every `Diagnostic::new` with a literal code in the sources (this file, which holds
+    /// only the definition, excepted) uses a code of [`KNOWN_CODES`].
+    #[test]
+    fn every_emitted_code_is_known() {
+        fn scan(dir: &std::path::Path, found: &mut Vec<String>) {
+            for entry in std::fs::read_dir(dir).unwrap() {
+                let path = entry.unwrap().path();
+                if path.is_dir() {
+                    scan(&path, found);
+                } else if path.extension().is_some_and(|e| e == "rs")
+                    && !path.ends_with("src/stage.rs")
+                {
+                    let text = std::fs::read_to_string(&path).unwrap();
+                    for (at, _) in text.match_indices("Diagnostic::new(") {
+                        let rest = &text[at + "Diagnostic::new(".len()..];
+                        let rest = rest.trim_start();
+                        if let Some(lit) = rest.strip_prefix('"') {
+                            found.push(lit[..lit.find('"').unwrap()].to_string());
+                        }
+                    }
+                }
+            }
+        }
+        let mut found = Vec::new();
+        scan(
+            &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src"),
+            &mut found,
+        );
+        assert!(found.len() >= 3, "{found:?}");
+        for code in &found {
+            assert!(
+                KNOWN_CODES.contains(&code.as_str()),
+                "{code} not in KNOWN_CODES"
+            );
+        }
+    }
+
+    #[test]
+    fn codes_must_look_like_codes() {
+        assert_eq!(intern("welded_vertices".into()), Ok("welded_vertices"));
+        for bad in ["", "Welded", "a b", "é", &"x".repeat(MAX_CODE_LEN + 1)] {
+            let e = intern(bad.to_string()).unwrap_err();
+            assert!(e.contains("is not 1 to 64 bytes"), "{bad:?}: {e}");
+        }
     }
 }

@@ -21,18 +21,21 @@
 //! profile, so the profile of a re-run shows exactly the stages that re-ran.
 //!
 //! Loading checks, in order: magic, format version, header and payload length, checksum,
-//! then decodes; every failure is a named [`StateError`], never a panic.
+//! then decodes; every failure is a named [`StateError`], never a panic. No number read from
+//! the file is trusted with an allocation: [`codec`] checks every length against the bytes
+//! that remain, and [`world`] reads the hecs world itself (hecs's own reader reserves memory
+//! for the stored entity count and entity indices before checking them). A config that
+//! decodes but fails [`Config::validate`] is [`StateError::Malformed`] in part `config`.
 
 pub mod codec;
+pub mod world;
 
 use std::any::TypeId;
 use std::io::{Read, Write};
 use std::sync::Arc;
 
-use hecs::serialize::column::{
-    self, deserialize_column, try_serialize, try_serialize_id, DeserializeContext, SerializeContext,
-};
-use hecs::{Archetype, ColumnBatchBuilder, ColumnBatchType, World};
+use hecs::serialize::column::{self, try_serialize, try_serialize_id, SerializeContext};
+use hecs::{Archetype, ColumnBatchType, World};
 use serde::ser::SerializeTuple;
 use serde::{Deserialize, Serialize};
 
@@ -198,54 +201,30 @@ macro_rules! define_registry {
             }
         }
 
-        impl DeserializeContext for Registry {
-            fn deserialize_component_ids<'de, A: serde::de::SeqAccess<'de>>(
-                &mut self,
-                mut seq: A,
-            ) -> Result<ColumnBatchType, A::Error> {
-                self.components.clear();
-                let mut batch = ColumnBatchType::new();
-                while let Some(id) = seq.next_element::<ComponentId>()? {
-                    if self.components.contains(&id) {
-                        return Err(serde::de::Error::custom(format!(
-                            "component {id:?} listed twice in one archetype"
-                        )));
-                    }
-                    match id {
-                        $(ComponentId::$name => {
-                            batch.add::<crate::components::$name>();
-                        })*
-                    }
-                    self.components.push(id);
-                }
-                Ok(batch)
+        /// Adds component `id`'s type to an archetype being read.
+        fn add_component(id: ComponentId, ty: &mut ColumnBatchType) {
+            match id {
+                $(ComponentId::$name => {
+                    ty.add::<crate::components::$name>();
+                })*
             }
+        }
 
-            fn deserialize_components<'de, A: serde::de::SeqAccess<'de>>(
-                &mut self,
-                entity_count: u32,
-                mut seq: A,
-                batch: &mut ColumnBatchBuilder,
-            ) -> Result<(), A::Error> {
-                for id in &self.components {
-                    match id {
-                        $(ComponentId::$name => deserialize_column::<
-                            crate::components::$name,
-                            _,
-                        >(entity_count, &mut seq, batch)?,)*
-                    }
-                }
-                Ok(())
+        /// Reads the column of `n` components `id`.
+        fn decode_column(
+            id: ComponentId,
+            d: &mut codec::Decoder<'_>,
+            n: u32,
+        ) -> Result<world::Fill, CodecError> {
+            match id {
+                $(ComponentId::$name => world::decode_column::<crate::components::$name>(d, n),)*
             }
         }
     };
 }
 
-/// The hecs (de)serialization context over the component registry.
-#[derive(Default)]
-struct Registry {
-    components: Vec<ComponentId>,
-}
+/// The hecs serialization context over the component registry (reading is [`world`]'s).
+struct Registry;
 
 crate::components::for_each_component!(define_registry);
 
@@ -273,15 +252,7 @@ struct WorldRef<'a>(&'a World);
 
 impl Serialize for WorldRef<'_> {
     fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        column::serialize(self.0, &mut Registry::default(), s)
-    }
-}
-
-struct WorldOwned(World);
-
-impl<'de> Deserialize<'de> for WorldOwned {
-    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        column::deserialize(&mut Registry::default(), d).map(WorldOwned)
+        column::serialize(self.0, &mut Registry, s)
     }
 }
 
@@ -611,7 +582,8 @@ pub fn from_bytes(bytes: &[u8]) -> Result<Engine, Error> {
     let diagnostics: Vec<(StageId, Diagnostic)> = decode(payload, &mut pos, PARTS[2])?;
     let input_info: Option<InputInfo> = decode(payload, &mut pos, PARTS[3])?;
     let resources: ResourcesOwned = decode(payload, &mut pos, PARTS[4])?;
-    let world: WorldOwned = decode(payload, &mut pos, PARTS[5])?;
+    let world = codec::decode_with(payload, &mut pos, |d| world::decode(d, payload.len()))
+        .map_err(|e| malformed(PARTS[5], e))?;
     if pos != payload.len() {
         return Err(StateError::Malformed {
             part: "world",
@@ -637,9 +609,13 @@ pub fn from_bytes(bytes: &[u8]) -> Result<Engine, Error> {
         }
         .into());
     }
-    config.validate()?;
+    config.validate().map_err(|e| StateError::Malformed {
+        part: "config",
+        offset: 0,
+        message: e.to_string(),
+    })?;
     Ok(Engine {
-        world: world.0,
+        world,
         res: resources_from(resources)?,
         config,
         revisions,

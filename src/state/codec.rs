@@ -69,6 +69,19 @@ pub fn decode_seed<'de, S: DeserializeSeed<'de>>(
     Ok(value)
 }
 
+/// Decodes one value from `bytes[*pos..]` with a function that drives the [`Decoder`]
+/// itself (for layouts that need checks serde visitors cannot make, such as the hecs world),
+/// advancing `pos`. Errors raised without an offset get the decoder's position.
+pub fn decode_with<'de, T, F>(bytes: &'de [u8], pos: &mut usize, f: F) -> Result<T, CodecError>
+where
+    F: FnOnce(&mut Decoder<'de>) -> Result<T, CodecError>,
+{
+    let mut d = Decoder { bytes, pos: *pos };
+    let value = f(&mut d).map_err(|e| d.locate(e))?;
+    *pos = d.pos;
+    Ok(value)
+}
+
 /// Encodes one value with a custom serializer function onto `out`.
 pub fn encode_with<F>(out: &mut Vec<u8>, f: F) -> Result<(), CodecError>
 where
@@ -286,11 +299,42 @@ pub struct Decoder<'de> {
 }
 
 impl<'de> Decoder<'de> {
-    fn err(&self, message: impl Into<String>) -> CodecError {
+    /// An error at the current offset.
+    pub fn err(&self, message: impl Into<String>) -> CodecError {
         CodecError {
             offset: self.pos,
             message: message.into(),
         }
+    }
+
+    /// The current offset into the bytes.
+    pub fn offset(&self) -> usize {
+        self.pos
+    }
+
+    /// Bytes not read yet.
+    pub fn remaining(&self) -> usize {
+        self.bytes.len() - self.pos
+    }
+
+    /// A little-endian `u32`.
+    pub fn u32(&mut self) -> Result<u32, CodecError> {
+        Ok(u32::from_le_bytes(self.array()?))
+    }
+
+    /// A little-endian `u64`.
+    pub fn u64(&mut self) -> Result<u64, CodecError> {
+        Ok(u64::from_le_bytes(self.array()?))
+    }
+
+    /// A sequence length prefix, checked against the bytes that remain.
+    pub fn seq_len(&mut self) -> Result<usize, CodecError> {
+        self.len()
+    }
+
+    /// One serde value.
+    pub fn value<T: serde::Deserialize<'de>>(&mut self) -> Result<T, CodecError> {
+        T::deserialize(&mut *self).map_err(|e| self.locate(e))
     }
 
     /// Gives errors raised by visitors (offset unknown) the current offset.

@@ -1,13 +1,16 @@
 //! Regression tests for inputs the fuzzers found (see FUZZING.md). Every file in
 //! `tests/regressions/data/` goes through the fuzzing oracle (reader, validation,
 //! `screen_mesh`, invariants of what is accepted); each finding also has a test naming the
-//! typed error it must now produce.
+//! typed error it must now produce. State files (`*.tsolid`) go through the state oracle
+//! instead (`state_oracle.rs`: load, and save/load fixpoint of what is accepted).
 
 mod oracle;
+mod state_oracle;
 
 use std::path::{Path, PathBuf};
 
 use tsolid::io::{read_bytes, Location, ReadError};
+use tsolid::{Engine, Error, StateError};
 
 fn data(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -30,6 +33,7 @@ fn every_regression_input_passes_the_oracle() {
         .map(|e| e.expect("invariant: readable directory entry").path())
         .collect();
     names.sort();
+    names.retain(|p| p.extension().is_none_or(|e| e != "tsolid"));
     assert!(names.len() >= 3, "regression inputs: {names:?}");
     for path in names {
         let bytes = std::fs::read(&path).expect("invariant: regression data is readable");
@@ -213,4 +217,132 @@ fn ply_empty_element_with_a_huge_count_is_skipped() {
             "{format}: {outcome:?}"
         );
     }
+}
+
+/// Every committed state-file input runs through the state oracle (as the `state` target
+/// does: as it is and resealed) and is rejected.
+#[test]
+fn every_state_regression_input_passes_the_state_oracle() {
+    let mut names: Vec<PathBuf> = std::fs::read_dir(data(""))
+        .expect("invariant: tests/regressions/data exists")
+        .map(|e| e.expect("invariant: readable directory entry").path())
+        .filter(|p| p.extension().is_some_and(|e| e == "tsolid"))
+        .collect();
+    names.sort();
+    assert!(names.len() >= 2, "state regression inputs: {names:?}");
+    for path in names {
+        let bytes = std::fs::read(&path).expect("invariant: regression data is readable");
+        let outcome = state_oracle::check_state_input(&bytes);
+        assert!(
+            matches!(outcome, state_oracle::StateOutcome::Rejected(_)),
+            "{}: {outcome:?}",
+            path.display()
+        );
+    }
+}
+
+fn state_error(name: &str) -> StateError {
+    let bytes = std::fs::read(data(name)).expect("invariant: regression data is committed");
+    match Engine::load_state(bytes.as_slice()) {
+        Err(Error::State(e)) => e,
+        Err(other) => panic!("{name}: expected a state error, got {other}"),
+        Ok(_) => panic!("{name}: loaded"),
+    }
+}
+
+/// State finding 1: the state of an unrun engine (the octahedron) whose world claims one
+/// archetype of 2³²−2 entities. hecs's column reader reserved 8 bytes per claimed entity
+/// (32 GiB) before reading any; the world reader now rejects a count whose entity handles
+/// alone would need more bytes than remain.
+#[test]
+fn state_with_a_huge_entity_count_is_malformed() {
+    match state_error("state_world_huge_entity_count.tsolid") {
+        StateError::Malformed {
+            part,
+            offset,
+            message,
+        } => {
+            assert_eq!(part, "world");
+            assert!(offset > 0);
+            assert!(
+                message.contains("claims 4294967294 entities, which need 34359738352 bytes"),
+                "{message}"
+            );
+        }
+        other => panic!("expected Malformed, got {other:?}"),
+    }
+}
+
+/// State finding 2: one entity at index 2³²−16. hecs spawned it there, growing its entity
+/// table to 4·10⁹ slots (about 50 GB); the world reader now refuses indices beyond one per
+/// payload byte (at least 2¹⁶).
+#[test]
+fn state_with_a_huge_entity_index_is_malformed() {
+    match state_error("state_world_huge_entity_index.tsolid") {
+        StateError::Malformed { part, message, .. } => {
+            assert_eq!(part, "world");
+            assert!(
+                message.contains("entity index 4294967280 is out of range (at most 65535"),
+                "{message}"
+            );
+        }
+        other => panic!("expected Malformed, got {other:?}"),
+    }
+}
+
+/// State finding 3 (code review while writing the target): every distinct diagnostic code
+/// in a state file was leaked to keep `Diagnostic::code` a `&'static str`, so a stream of
+/// crafted files grew the process without bound. Codes must now look like codes, this
+/// crate's codes are not leaked at all, and at most `MAX_INTERNED_CODES` others are.
+#[test]
+fn diagnostic_codes_from_state_files_are_bounded() {
+    use tsolid::stage::{KNOWN_CODES, MAX_INTERNED_CODES};
+    use tsolid::state::codec;
+    use tsolid::Diagnostic;
+    // A diagnostic is encoded as its two strings.
+    let decode = |code: &str| {
+        let bytes = codec::to_bytes(&(code, "message")).expect("invariant: encodable");
+        codec::from_bytes::<Diagnostic>(&bytes)
+    };
+    for &known in KNOWN_CODES {
+        let d = decode(known).expect("known codes decode");
+        assert!(
+            std::ptr::eq(d.code, known),
+            "{known} was not mapped to its literal"
+        );
+    }
+    let err = decode("Not A Code!").unwrap_err();
+    assert!(
+        err.message.contains("is not 1 to 64 bytes"),
+        "{}",
+        err.message
+    );
+    let err = decode(&"x".repeat(10_000)).unwrap_err();
+    assert!(err.message.contains("(10000 bytes)"), "{}", err.message);
+    let mut accepted = 0;
+    let mut refused = None;
+    for i in 0..MAX_INTERNED_CODES + 10 {
+        match decode(&format!("crafted_code_{i}")) {
+            Ok(d) => {
+                assert_eq!(d.code, format!("crafted_code_{i}"));
+                accepted += 1;
+            }
+            Err(e) => {
+                refused.get_or_insert(e.message);
+            }
+        }
+    }
+    assert!(accepted <= MAX_INTERNED_CODES, "{accepted} codes interned");
+    assert!(
+        accepted >= MAX_INTERNED_CODES - 16,
+        "only {accepted} codes interned"
+    );
+    let refused = refused.expect("codes beyond the cap are refused");
+    assert!(
+        refused.contains("already holds 256 unknown codes"),
+        "{refused}"
+    );
+    // Codes seen before are still accepted, and so are the known ones.
+    assert!(decode("crafted_code_0").is_ok());
+    assert!(decode("welded_vertices").is_ok());
 }
