@@ -8,7 +8,7 @@ set -u
 cd "$(dirname "$0")"
 secs=${1:-600}
 shift || true
-targets=${*:-obj off stl ply sniff}
+targets=${*:-obj off stl ply sniff state}
 # A nightly toolchain if rustup has one, else stable with RUSTC_BOOTSTRAP (cargo-fuzz needs
 # nightly-only flags). `-s none -a`: no sanitizer (the crate has no unsafe code; faster), but
 # debug assertions, so integer overflow is a finding.

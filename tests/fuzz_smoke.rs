@@ -3,10 +3,14 @@
 //! of seeded random mutations of each seed (byte flips, insertions, deletions, truncations,
 //! splices, numbers replaced by extreme values), all through the fuzzing oracle: reader,
 //! validation, `screen_mesh` for small valid meshes, and the invariants of what is accepted.
+//! The state-file seeds (`fuzz/seeds/state/`, real state files of the duck) go through the
+//! state oracle the same way: as they are and resealed, then seeded byte-level mutations.
 //! Runs in a few seconds; the real fuzzing is `fuzz/run_all.sh` (see FUZZING.md).
 
 #[path = "regressions/oracle.rs"]
 mod oracle;
+#[path = "regressions/state_oracle.rs"]
+mod state_oracle;
 
 use std::path::{Path, PathBuf};
 
@@ -92,18 +96,25 @@ fn seeds() -> Vec<(PathBuf, Vec<u8>)> {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let mut out = Vec::new();
     for target in ["obj", "off", "stl", "ply", "sniff"] {
-        let dir = root.join("fuzz/seeds").join(target);
-        let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
-            .expect("invariant: fuzz/seeds is committed")
-            .map(|e| e.expect("invariant: readable directory entry").path())
-            .collect();
-        files.sort();
-        for file in files {
-            let bytes = std::fs::read(&file).expect("invariant: seed is readable");
-            out.push((file, bytes));
-        }
+        out.extend(seed_files(root, target));
     }
     out
+}
+
+fn seed_files(root: &Path, target: &str) -> Vec<(PathBuf, Vec<u8>)> {
+    let dir = root.join("fuzz/seeds").join(target);
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .expect("invariant: fuzz/seeds is committed")
+        .map(|e| e.expect("invariant: readable directory entry").path())
+        .collect();
+    files.sort();
+    files
+        .into_iter()
+        .map(|file| {
+            let bytes = std::fs::read(&file).expect("invariant: seed is readable");
+            (file, bytes)
+        })
+        .collect()
 }
 
 /// The path and bytes the target of `seed_path` would feed to the oracle.
@@ -180,4 +191,169 @@ fn mutated_seeds_give_typed_errors_or_valid_meshes() {
             "only {n} {what} among {total} mutated inputs (read errors {read_errors}, defects {defects}, valid {valid})"
         );
     }
+}
+
+/// Mutations of the state seeds in all (the state oracle decodes, re-saves and re-loads what
+/// it accepts, so each costs up to a few milliseconds).
+const STATE_MUTATIONS: usize = 1000;
+
+fn state_seeds() -> Vec<(String, Vec<u8>)> {
+    seed_files(Path::new(env!("CARGO_MANIFEST_DIR")), "state")
+        .into_iter()
+        .map(|(file, bytes)| {
+            let name = file
+                .file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            (name, bytes)
+        })
+        .collect()
+}
+
+/// Little-endian values spliced over 4 or 8 bytes (counts, lengths, indices, tags, floats).
+const BINARY_VALUES: [u64; 10] = [
+    0,
+    1,
+    2,
+    0xff,
+    0x7fff_ffff,
+    0xffff_fffe,
+    0xffff_ffff,
+    1 << 32,
+    u64::MAX,
+    0x7ff8_0000_0000_0000, // NaN
+];
+
+/// One to four byte-level mutations of a state file (its payload, mostly: the target
+/// reseals the header).
+fn mutate_state(seed: &[u8], rng: &mut Rng) -> Vec<u8> {
+    let mut bytes = seed.to_vec();
+    for _ in 0..1 + rng.below(4) {
+        let len = bytes.len();
+        let at = rng.below(len + 1).min(len);
+        match rng.below(6) {
+            0 if at < len => bytes[at] ^= 1 << rng.below(8),
+            1 if at < len => bytes[at] = rng.next() as u8,
+            2 => {
+                let width = if rng.below(2) == 0 { 4 } else { 8 };
+                let value = BINARY_VALUES[rng.below(BINARY_VALUES.len())].to_le_bytes();
+                let end = (at + width).min(len);
+                bytes[at..end].copy_from_slice(&value[..end - at]);
+            }
+            3 => bytes.truncate(at),
+            4 if at < len => {
+                let end = (at + 1 + rng.below(64)).min(len);
+                bytes.drain(at..end);
+            }
+            _ => {
+                let chunk: Vec<u8> = (0..1 + rng.below(16)).map(|_| rng.next() as u8).collect();
+                bytes.splice(at..at, chunk);
+            }
+        }
+    }
+    bytes
+}
+
+/// The state seeds: the real files load and are canonical (saving the loaded engine gives
+/// the same bytes); the variants fail with the error they were made for, and resealed they
+/// reach the decoder.
+#[test]
+fn state_seeds_load_or_fail_as_designed() {
+    use state_oracle::StateOutcome;
+    use tsolid::{Engine, Error, StateError};
+    let seeds = state_seeds();
+    let names: Vec<&str> = seeds.iter().map(|(n, _)| n.as_str()).collect();
+    assert_eq!(
+        names,
+        [
+            "duck_corners.tsolid",
+            "duck_corners_cut_header.tsolid",
+            "duck_corners_cut_payload.tsolid",
+            "duck_corners_flipped.tsolid",
+            "duck_full.tsolid"
+        ]
+    );
+    let total: usize = seeds.iter().map(|(_, b)| b.len()).sum();
+    assert!(total < 2_000_000, "state seeds hold {total} bytes");
+    for (name, bytes) in &seeds {
+        let raw = Engine::load_state(bytes.as_slice());
+        match name.as_str() {
+            "duck_corners.tsolid" | "duck_full.tsolid" => {
+                let engine = raw.unwrap_or_else(|e| panic!("{name}: {e}"));
+                let res = engine.resources();
+                assert!(res.corners.is_some(), "{name}: no corners");
+                let full = name.contains("full");
+                assert_eq!(res.octree_index.is_some(), full, "{name}");
+                assert_eq!(res.quality_report.is_some(), full, "{name}");
+                assert_eq!(engine.world().len() > 1000, full, "{name}");
+                assert_eq!(
+                    state_oracle::check_state_input(bytes),
+                    StateOutcome::Loaded { canonical: true },
+                    "{name}"
+                );
+            }
+            "duck_corners_cut_header.tsolid" => assert!(
+                matches!(
+                    raw,
+                    Err(Error::State(StateError::Truncated {
+                        expected: 40,
+                        actual: 30
+                    }))
+                ),
+                "{name}"
+            ),
+            "duck_corners_cut_payload.tsolid" => {
+                assert!(
+                    matches!(raw, Err(Error::State(StateError::Truncated { .. }))),
+                    "{name}"
+                );
+                let resealed = state_oracle::reseal(bytes).expect("a full header");
+                assert!(
+                    matches!(
+                        Engine::load_state(resealed.as_slice()),
+                        Err(Error::State(StateError::Malformed { .. }))
+                    ),
+                    "{name}"
+                );
+            }
+            "duck_corners_flipped.tsolid" => {
+                assert!(
+                    matches!(raw, Err(Error::State(StateError::ChecksumMismatch { .. }))),
+                    "{name}"
+                );
+                state_oracle::check_state_input(bytes);
+            }
+            other => panic!("unexpected seed {other}"),
+        }
+    }
+}
+
+/// Seeded mutations of the state seeds (the small ones 9 times as often as the full run):
+/// no panic, every error named, every accepted state a save/load fixpoint; the mutations
+/// reach both outcomes.
+#[test]
+fn mutated_state_seeds_are_named_errors_or_fixpoints() {
+    use state_oracle::StateOutcome;
+    let seeds = state_seeds();
+    let mut rng = Rng(0x5eed_0f57_a7e5_0001);
+    let (mut rejected, mut loaded, mut canonical) = (0usize, 0usize, 0usize);
+    for i in 0..STATE_MUTATIONS {
+        let (_, seed) = if i % 10 == 9 {
+            &seeds[seeds.len() - 1]
+        } else {
+            &seeds[rng.below(seeds.len() - 1)]
+        };
+        let mutated = mutate_state(seed, &mut rng);
+        match state_oracle::check_state_input(&mutated) {
+            StateOutcome::Rejected(_) => rejected += 1,
+            StateOutcome::Loaded { canonical: c } => {
+                loaded += 1;
+                canonical += usize::from(c);
+            }
+        }
+    }
+    println!("rejected {rejected}, loaded {loaded} (canonical {canonical})");
+    assert_eq!(rejected + loaded, STATE_MUTATIONS);
+    assert!(rejected >= STATE_MUTATIONS / 4, "only {rejected} rejected");
+    assert!(loaded >= STATE_MUTATIONS / 50, "only {loaded} loaded");
 }
