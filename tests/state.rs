@@ -113,6 +113,24 @@ fn round_trip_keeps_outputs_entities_and_staleness() {
         assert!(!loaded.is_stale(*stage), "{stage} stale after load");
         assert_eq!(loaded.profile().stats(*stage).runs, 0);
     }
+    // The largest entity index is far below the loader's bound (one index per payload
+    // byte): hecs reuses freed indices, so it stays below the peak live entity count.
+    let max_index = loaded
+        .world()
+        .iter()
+        .map(|e| e.entity().id())
+        .max()
+        .unwrap();
+    let live = loaded.world().len();
+    println!(
+        "entities {live}, max index {max_index}, payload {} bytes",
+        bytes.len() - HEADER_LEN
+    );
+    assert!(
+        u64::from(max_index) * 8 < state::world::max_entity_index(bytes.len() - HEADER_LEN),
+        "max entity index {max_index} of {live} entities, payload {} bytes",
+        bytes.len() - HEADER_LEN
+    );
     // Entity handles held by resources still name the same entities.
     let index = loaded.resources().octree_index.as_ref().unwrap();
     assert!(
@@ -413,5 +431,260 @@ proptest! {
         let e = state_error(&reseal(&payload[..cut]));
         let malformed = matches!(e, StateError::Malformed { .. });
         prop_assert!(malformed, "{:?}", e);
+    }
+}
+
+/// A small real state file: the duck saved after `screen_mesh` (64 KB; the exhaustive
+/// corruption tests below load it once per offset).
+fn small_state() -> &'static [u8] {
+    static STATE: OnceLock<Vec<u8>> = OnceLock::new();
+    STATE.get_or_init(|| {
+        let mut e = engine(DUCK, test_config());
+        e.run_until(StageId::ScreenMesh).unwrap();
+        save(&e)
+    })
+}
+
+fn u64_at(bytes: &[u8], at: usize) -> u64 {
+    u64::from_le_bytes(bytes[at..at + 8].try_into().unwrap())
+}
+
+/// Cutting the file at every offset gives `Truncated` with the exact byte counts: the header
+/// length while the header is incomplete, the announced file length after.
+#[test]
+fn truncation_at_every_offset_is_truncated() {
+    let good = small_state();
+    let n = good.len() as u64;
+    assert!(n > 50_000, "{n}");
+    for cut in 0..good.len() {
+        let expected = if cut < HEADER_LEN {
+            HEADER_LEN as u64
+        } else {
+            n
+        };
+        let e = state_error(&good[..cut]);
+        assert_eq!(
+            e,
+            StateError::Truncated {
+                expected,
+                actual: cut as u64
+            },
+            "cut at {cut}"
+        );
+    }
+}
+
+/// A payload cut short and resealed (length and checksum rewritten) fails in the decoder:
+/// `Malformed`, in a part that never moves backwards as the cut moves on, at an offset not
+/// past the cut. Every cut in the first 512 bytes (config, revisions, diagnostics, input
+/// info), then every 97th, then every cut in the world.
+#[test]
+fn resealed_truncations_are_malformed_in_order() {
+    let payload = &small_state()[HEADER_LEN..];
+    let order = |part: &str| {
+        [
+            "config",
+            "revisions",
+            "diagnostics",
+            "input_info",
+            "resources",
+            "world",
+        ]
+        .iter()
+        .position(|p| *p == part)
+        .unwrap_or_else(|| panic!("unknown part {part}"))
+    };
+    let mut last = 0;
+    let mut parts_seen = std::collections::BTreeSet::new();
+    // The last 8 bytes are the (empty) world's archetype count.
+    let cuts = (0..512)
+        .chain((512..payload.len() - 8).step_by(97))
+        .chain(payload.len() - 8..payload.len());
+    for cut in cuts {
+        match state_error(&reseal(&payload[..cut])) {
+            StateError::Malformed { part, offset, .. } => {
+                let at = order(part);
+                assert!(at >= last, "cut {cut}: {part} after part {last}");
+                assert!(offset as usize <= cut, "cut {cut}: offset {offset}");
+                last = at;
+                parts_seen.insert(part);
+            }
+            other => panic!("cut {cut}: {other:?}"),
+        }
+    }
+    // All six parts are reached (an empty world still ends the payload).
+    assert_eq!(parts_seen.len(), 6, "{parts_seen:?}");
+}
+
+/// One bit flipped in every header byte (each bit in turn) and in every 89th payload byte:
+/// the named error of the region, with its numbers.
+#[test]
+fn byte_flips_in_header_payload_and_checksum_are_named() {
+    let good = small_state();
+    let n = good.len() as u64;
+    let sum = u64_at(good, 32);
+    let header = (0..HEADER_LEN).flat_map(|at| (0..8).map(move |bit| (at, bit)));
+    let body = (HEADER_LEN..good.len())
+        .step_by(89)
+        .chain([good.len() - 1])
+        .map(|at| (at, at % 8));
+    let mut cases = 0;
+    for (at, bit) in header.chain(body) {
+        let mut bytes = good.to_vec();
+        bytes[at] ^= 1 << bit;
+        let e = state_error(&bytes);
+        let what = format!("flip bit {bit} of byte {at}: {e:?}");
+        match at {
+            0..=7 => assert_eq!(
+                e,
+                StateError::BadMagic {
+                    found: bytes[..8].to_vec()
+                },
+                "{what}"
+            ),
+            8..=11 => match e {
+                StateError::UnsupportedVersion {
+                    found,
+                    supported,
+                    writer,
+                    ..
+                } => {
+                    let flipped = u32::from_le_bytes(bytes[8..12].try_into().unwrap());
+                    assert_eq!(
+                        (found, supported),
+                        (flipped, state::FORMAT_VERSION),
+                        "{what}"
+                    );
+                    assert_eq!(writer, env!("CARGO_PKG_VERSION"), "{what}");
+                }
+                _ => panic!("{what}"),
+            },
+            24..=31 => {
+                let expected = (HEADER_LEN as u64).saturating_add(u64_at(&bytes, 24));
+                let want = if expected > n {
+                    StateError::Truncated {
+                        expected,
+                        actual: n,
+                    }
+                } else {
+                    StateError::TrailingBytes {
+                        expected,
+                        actual: n,
+                    }
+                };
+                assert_eq!(e, want, "{what}");
+            }
+            32..=39 => assert_eq!(
+                e,
+                StateError::ChecksumMismatch {
+                    expected: u64_at(&bytes, 32),
+                    actual: sum
+                },
+                "{what}"
+            ),
+            // The crate version (12..24) and the payload are covered by the checksum.
+            _ => match e {
+                StateError::ChecksumMismatch { expected, actual } => {
+                    assert_eq!(expected, sum, "{what}");
+                    assert_ne!(actual, sum, "{what}");
+                }
+                _ => panic!("{what}"),
+            },
+        }
+        cases += 1;
+    }
+    assert!(cases > 320 + 700, "{cases} cases");
+}
+
+/// Other format versions, with the header resealed or not, are `UnsupportedVersion` naming
+/// both versions and the writer; other magics are `BadMagic` with the bytes found.
+#[test]
+fn wrong_versions_and_magics_are_named() {
+    let good = small_state();
+    for version in [0, 1, 2, 4, 0x0300_0000, u32::MAX] {
+        let mut bytes = good.to_vec();
+        bytes[8..12].copy_from_slice(&version.to_le_bytes());
+        let resealed = {
+            let mut b = bytes.clone();
+            let sum = state::checksum(&b[..32], &b[HEADER_LEN..]);
+            b[32..40].copy_from_slice(&sum.to_le_bytes());
+            b
+        };
+        for input in [&bytes, &resealed] {
+            let e = state_error(input);
+            assert!(
+                e.to_string().contains(&format!(
+                    "format version {version} is not supported (this tsolid {} reads version {}",
+                    env!("CARGO_PKG_VERSION"),
+                    state::FORMAT_VERSION
+                )),
+                "{e}"
+            );
+            assert_eq!(
+                e,
+                StateError::UnsupportedVersion {
+                    found: version,
+                    supported: state::FORMAT_VERSION,
+                    writer: env!("CARGO_PKG_VERSION").to_string(),
+                    crate_version: env!("CARGO_PKG_VERSION"),
+                }
+            );
+        }
+    }
+    // Only the first 12 bytes are needed to name the version; the writer is unknown then.
+    let mut short = good[..12].to_vec();
+    short[8] = 9;
+    match state_error(&short) {
+        StateError::UnsupportedVersion { found, writer, .. } => {
+            assert_eq!((found, writer.as_str()), (9, "unknown"))
+        }
+        other => panic!("{other:?}"),
+    }
+    let obj = std::fs::read(common::data_path("meshes/paper/duck_319.obj")).unwrap();
+    let mut wrong_case = good.to_vec();
+    wrong_case[..8].copy_from_slice(b"tsolidst");
+    let magics: [&[u8]; 5] = [
+        b"TSOLIDSU rest",
+        b"TSOL\x00",
+        &obj,
+        &wrong_case,
+        b"\x89PNG\r\n\x1a\n....",
+    ];
+    for bytes in magics {
+        let found = bytes[..bytes.len().min(8)].to_vec();
+        assert_eq!(state_error(bytes), StateError::BadMagic { found });
+    }
+    // An empty file is a truncated header, not a wrong magic.
+    assert_eq!(
+        state_error(b""),
+        StateError::Truncated {
+            expected: HEADER_LEN as u64,
+            actual: 0
+        }
+    );
+}
+
+/// A resealed state whose config decodes but is invalid (ε < 0) is `Malformed` in part
+/// `config` (exit code 1, a bad file), not a config error of the user.
+#[test]
+fn resealed_invalid_config_is_malformed_config() {
+    let good = small_state();
+    let config = test_config();
+    let encoded = state::codec::to_bytes(&config).unwrap();
+    assert_eq!(&good[HEADER_LEN..HEADER_LEN + encoded.len()], &encoded[..]);
+    let mut bad = config.clone();
+    bad.refine.eps = -1e-3;
+    let mut payload = state::codec::to_bytes(&bad).unwrap();
+    payload.extend_from_slice(&good[HEADER_LEN + encoded.len()..]);
+    let e = Engine::load_state(reseal(&payload).as_slice())
+        .err()
+        .unwrap();
+    assert_eq!(e.exit_code(), 1);
+    match e {
+        Error::State(StateError::Malformed { part, message, .. }) => {
+            assert_eq!(part, "config");
+            assert!(message.contains("refine.eps"), "{message}");
+        }
+        other => panic!("{other:?}"),
     }
 }
