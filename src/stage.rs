@@ -196,7 +196,20 @@ pub static KNOWN_CODES: &[&str] = &[
     "welded_vertices",
     "unreferenced_vertices",
     "flipped_inward_mesh",
+    "self_intersections",
+    "corners",
+    "curves_refined",
+    "corner_cones_relaxed",
+    "corner_cones_dropped",
+    "patch_splits",
+    "mean_value_fallback",
     "refine_level_cap",
+    "surface_error_above_eps",
+    "pillow_inverted",
+    "tmesh_inverted",
+    "spline_disabled",
+    "tspline_holonomy",
+    "bezier_inverted",
 ];
 
 /// The longest diagnostic code a state file may hold.
@@ -275,11 +288,13 @@ mod tests {
             }
         }
         let mut found = Vec::new();
-        scan(
-            &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src"),
-            &mut found,
-        );
-        assert!(found.len() >= 3, "{found:?}");
+        for dir in ["src", "systems"] {
+            scan(
+                &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(dir),
+                &mut found,
+            );
+        }
+        assert!(found.len() >= 17, "{found:?}");
         for code in &found {
             assert!(
                 KNOWN_CODES.contains(&code.as_str()),
