@@ -195,12 +195,13 @@ fn control_points_are_identical_for_one_and_two_threads() {
     assert_eq!(points(1), points(2));
 }
 
-/// The default untangling + optimisation on two paper-sized meshes: duck_319's octree has 364
-/// inverted elements after smoothing, egea_4500's 20; both end with none (measured worst:
-/// duck 0.184, egea 0.236; the paper's Table 1 reaches 0.01–0.08).
+/// The default untangling + optimisation on two paper-sized meshes: duck_319's octree has 353
+/// inverted elements after smoothing, egea_4500's 25; both end with none (measured worst:
+/// duck 0.60, egea 0.63 with the balanced corner cones, 0.18 and 0.24 without them; the
+/// paper's Table 1 reaches 0.01–0.08).
 #[test]
 fn default_quality_pipeline_untangles_paper_meshes() {
-    for (rel, goal) in [("paper/duck_319.obj", 0.15), ("paper/egea_4500.obj", 0.2)] {
+    for (rel, goal) in [("paper/duck_319.obj", 0.5), ("paper/egea_4500.obj", 0.55)] {
         let e = run(rel, Config::paper_defaults());
         let q = e.resources().quality_report.as_ref().expect("optimised");
         assert!(

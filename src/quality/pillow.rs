@@ -12,7 +12,8 @@
 //!    face's edges reappear on the pillow hex's bottom edges (original) and top edges (copy).
 //! 3. Each original boundary node moves inward by `δ = κ · ℓ_min` along the averaged inward
 //!    normal (mean of the unit outward normals of its incident boundary faces, negated and
-//!    normalised), `ℓ_min` the shortest boundary edge segment at the node (segments between
+//!    normalised; where those normals cancel, towards the mean centre of the node's
+//!    elements), `ℓ_min` the shortest boundary edge segment at the node (segments between
 //!    consecutive nodes, hanging nodes included).
 //! 4. Local shrink: while some virtual hex is *inverted by the move* — a pillow hex whose
 //!    worst corner scaled Jacobian is ≤ 0, or an old one that was positive and now is ≤ 0 or
@@ -289,10 +290,29 @@ pub fn pillow(
     for &i in &copy_of {
         let s = normal_sum[i as usize];
         let norm = s.length();
-        if norm.is_nan() || norm <= 1e-9 {
-            return Err(QualityError::DegenerateNormal { node: i, norm });
-        }
-        offset[i as usize] = -s / norm * (cfg.kappa * min_len[i as usize]);
+        let inward = if norm.is_nan() || norm <= 1e-9 {
+            // The boundary faces at the node cancel (the surface folds back within one
+            // element): move towards the mean centre of the node's elements instead.
+            let pi = p[i as usize];
+            let (sum, count) = mesh.hexes.iter().filter(|h| h.contains(&i)).fold(
+                (DVec3::ZERO, 0usize),
+                |(acc, c), h| {
+                    let centre = h.iter().map(|&v| p[v as usize]).sum::<DVec3>() / 8.0;
+                    (acc + centre, c + 1)
+                },
+            );
+            let towards = if count > 0 {
+                sum / count as f64 - pi
+            } else {
+                DVec3::ZERO
+            };
+            towards
+                .try_normalize()
+                .ok_or(QualityError::DegenerateNormal { node: i, norm })?
+        } else {
+            -s / norm
+        };
+        offset[i as usize] = inward * (cfg.kappa * min_len[i as usize]);
     }
 
     // 2. The new mesh.

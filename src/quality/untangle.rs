@@ -224,6 +224,9 @@ const MIN_ASPECT: f64 = 0.1;
 const POLISH_BELOW: f64 = 0.2;
 
 /// χ(D, ε) and dχ/dD (module docs), in the cancellation-free form for D ≤ 0.
+/// See [`Problem::eval_full`]: ε follows the `⌊n⁻/ROBUST_DIVISOR⌋`-th smallest determinant.
+const ROBUST_DIVISOR: usize = 30;
+
 fn chi(d: f64, eps: f64) -> (f64, f64) {
     let r = (eps * eps + d * d).sqrt();
     let c = if d > 0.0 {
@@ -446,6 +449,14 @@ impl Problem<'_> {
 
     /// Energy at `pos`, gradient over the dofs into `g`, smallest determinant.
     fn eval(&self, pos: &[DVec3], eps: f64, g: Option<&mut [f64]>) -> (f64, f64) {
+        let (e, dmin, _) = self.eval_full(pos, eps, g);
+        (e, dmin)
+    }
+
+    /// [`Self::eval`] plus the *robust* smallest determinant that drives ε: the
+    /// `⌊n⁻/30⌋`-th smallest virtual-hex minimum (`n⁻` the inverted ones), so one hopeless
+    /// corner cannot hold ε, and with it the whole mesh's untangling pressure, at its level.
+    fn eval_full(&self, pos: &[DVec3], eps: f64, g: Option<&mut [f64]>) -> (f64, f64, f64) {
         let vh = &self.topo.vhex;
         let terms = par::map(&self.active, |&v| {
             let v = v as usize;
@@ -457,6 +468,14 @@ impl Problem<'_> {
             e += t.0;
             dmin = dmin.min(t.2);
         }
+        let mut dets: Vec<f64> = terms.iter().map(|t| t.2).collect();
+        let inverted = dets.iter().filter(|&&d| d <= 0.0).count();
+        let robust = if dets.is_empty() {
+            dmin
+        } else {
+            let k = (inverted / ROBUST_DIVISOR).min(dets.len() - 1);
+            *dets.select_nth_unstable_by(k, f64::total_cmp).1
+        };
         if let Some(g) = g {
             // Sequential scatter in virtual-hex order: deterministic.
             let mut node_grad = vec![DVec3::ZERO; self.topo.n_nodes];
@@ -474,7 +493,7 @@ impl Problem<'_> {
                 }
             }
         }
-        (e, dmin)
+        (e, dmin, robust)
     }
 }
 
@@ -608,7 +627,7 @@ pub fn untangle_with_progress<C: NodeConstraint + ?Sized>(
         report.rounds += 1;
         report.iterations += u64::from(r.iterations);
         report.evaluations += u64::from(r.evaluations);
-        let (e, d) = problem.eval(&work, eps, None);
+        let (e, d, robust) = problem.eval_full(&work, eps, None);
         dmin = d;
         report.min_det_per_round.push(dmin);
         // One pass of corner Jacobians serves the statistics and the next round's selection.
@@ -644,9 +663,9 @@ pub fn untangle_with_progress<C: NodeConstraint + ?Sized>(
             polishing = Some(left - 1);
         }
         let sigma = (1.0 - e / e_prev).max(0.1);
-        let mu = (1.0 - sigma) * chi(dmin, eps).0;
-        eps = if dmin < mu {
-            2.0 * (mu * (mu - dmin)).sqrt()
+        let mu = (1.0 - sigma) * chi(robust, eps).0;
+        eps = if robust < mu {
+            2.0 * (mu * (mu - robust)).sqrt()
         } else {
             1e-10
         };
