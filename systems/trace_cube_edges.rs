@@ -57,9 +57,10 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
     if traced.cones_dropped {
         diagnostics.push(Diagnostic::new(
             "corner_cones_dropped",
-            "the balanced departure cones at the corners blocked a curve; the curves were \
-             traced as plain shortest paths (expect poorly shaped hexes at the corners; try \
-             other corners or a smaller curves.corner_cone_radius)"
+            "the balanced departure cones at the corners blocked a curve or needed too \
+             much refinement of a coarse mesh; the curves were traced as plain shortest paths \
+             (expect poorly shaped hexes at the corners; try other corners, a finer input mesh \
+             or a smaller curves.corner_cone_radius)"
                 .to_string(),
         ));
     } else if traced.relaxed_cones > 0 {

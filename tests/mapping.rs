@@ -290,7 +290,16 @@ fn coarse_fixtures_are_refined_and_still_map() {
     let r1 = &e1.resources().patch_map.as_ref().unwrap().report;
     assert!(r1.refinement_rounds > 0, "{r1:?}");
     assert!(r1.working_vertices > r1.input_vertices);
-    check_input("icosphere(2)", tsolid::mesh::fixtures::icosphere(2));
+    let e2 = check_input("icosphere(2)", tsolid::mesh::fixtures::icosphere(2));
+    // On such coarse meshes the corner cones would cut the fans into slivers: the working
+    // mesh stays within the growth bound (plain curves are kept when the cones exceed it).
+    for e in [&e1, &e2] {
+        let r = &e.resources().patch_map.as_ref().unwrap().report;
+        assert!(
+            r.cones_dropped || r.working_vertices as f64 <= 1.25 * r.input_vertices as f64 + 64.0,
+            "{r:?}"
+        );
+    }
     // Every added vertex lies on its recorded input triangle.
     let map = e1.resources().patch_map.clone().unwrap();
     let input = &e1.resources().input_mesh;

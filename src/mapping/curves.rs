@@ -353,8 +353,9 @@ fn cone_target(
 /// balanced departure direction ([`cone_target`]), so the three sectors at every corner are
 /// close to 120° and the corner copies A'..H' of the pillow layer get well-shaped hexes.
 /// When no route exists inside the cone, the corner's fan is refined (twice at most), then the
-/// cone is doubled, then dropped. When the cones block a later curve altogether, the whole
-/// tracing is repeated without them ([`TracedCurves::cones_dropped`]).
+/// cone is doubled, then dropped. When the cones block a later curve altogether, or grow the
+/// working mesh by more than a quarter (a very coarse input), the whole tracing is repeated
+/// without them ([`TracedCurves::cones_dropped`]).
 pub fn trace(
     input_triangles: &[[u32; 3]],
     mesh: WorkingMesh,
@@ -363,16 +364,43 @@ pub fn trace(
     cones: CornerCones,
 ) -> Result<TracedCurves, MappingError> {
     let off = cones.degrees <= 0.0 || cones.radius <= 0.0;
+    if off {
+        return trace_with(input_triangles, mesh, corners, max_rounds, cones);
+    }
+    let plain = || -> Result<TracedCurves, MappingError> {
+        let mut traced = trace_with(
+            input_triangles,
+            mesh.clone(),
+            corners,
+            max_rounds,
+            CornerCones::OFF,
+        )?;
+        traced.cones_dropped = true;
+        Ok(traced)
+    };
     match trace_with(input_triangles, mesh.clone(), corners, max_rounds, cones) {
-        Err(MappingError::CurveBlocked { .. }) if !off => {
-            let mut traced =
-                trace_with(input_triangles, mesh, corners, max_rounds, CornerCones::OFF)?;
-            traced.cones_dropped = true;
-            Ok(traced)
+        Err(MappingError::CurveBlocked { .. }) => plain(),
+        Err(e) => Err(e),
+        Ok(coned) => {
+            // On a very coarse mesh the fan refinements the cones ask for cut the corner
+            // fans into slivers that distort the harmonic map far more than a wide sector
+            // costs (an 80-triangle icosphere: 36 → 568 working vertices, 2,324 → 114,301
+            // elements): keep the plain curves when the cones grew the working mesh by more
+            // than a quarter.
+            let grown = coned.mesh.n_vertices() as f64;
+            let reference = mesh.n_vertices() as f64;
+            if grown > MAX_CONE_GROWTH * reference + 32.0 {
+                plain()
+            } else {
+                Ok(coned)
+            }
         }
-        other => other,
     }
 }
+
+/// Largest working-mesh growth (factor over the untraced mesh, plus 32 vertices) the corner
+/// cones may cause before the plain curves are kept instead.
+const MAX_CONE_GROWTH: f64 = 1.25;
 
 fn trace_with(
     input_triangles: &[[u32; 3]],
