@@ -475,8 +475,10 @@ fn awkward_valid_meshes_complete_or_fail_cleanly() {
         (
             "long.obj",
             common::obj(&map(|q| [q[0] * 1e3, q[1], q[2]])).into_bytes(),
-            // 1000:1: the boundary folds back inside one pillow face at the default ε.
-            Some("no inward direction"),
+            // 1000:1: the boundary folds back inside one pillow face at the default ε; the
+            // pillow moves such nodes towards their elements' centre (it used to stop with
+            // "no inward direction").
+            None,
         ),
         (
             "flat.obj",
