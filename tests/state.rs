@@ -601,7 +601,8 @@ fn byte_flips_in_header_payload_and_checksum_are_named() {
 #[test]
 fn wrong_versions_and_magics_are_named() {
     let good = small_state();
-    for version in [0, 1, 2, 4, 0x0300_0000, u32::MAX] {
+    let v = state::FORMAT_VERSION;
+    for version in [0, 1, v - 1, v + 1, 0x0300_0000, u32::MAX] {
         let mut bytes = good.to_vec();
         bytes[8..12].copy_from_slice(&version.to_le_bytes());
         let resealed = {
