@@ -420,8 +420,9 @@ fn resources_from(owned: ResourcesOwned) -> Result<Resources, StateError> {
     })
 }
 
-/// The payload's parts in order, each decoded on its own so that errors name the part.
-const PARTS: [&str; 6] = [
+/// The payload's parts in order, each decoded on its own so that errors name the part
+/// ([`StateError::Malformed`]'s `part`).
+pub const PARTS: [&str; 6] = [
     "config",
     "revisions",
     "diagnostics",

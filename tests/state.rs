@@ -482,17 +482,10 @@ fn truncation_at_every_offset_is_truncated() {
 fn resealed_truncations_are_malformed_in_order() {
     let payload = &small_state()[HEADER_LEN..];
     let order = |part: &str| {
-        [
-            "config",
-            "revisions",
-            "diagnostics",
-            "input_info",
-            "resources",
-            "world",
-        ]
-        .iter()
-        .position(|p| *p == part)
-        .unwrap_or_else(|| panic!("unknown part {part}"))
+        state::PARTS
+            .iter()
+            .position(|p| *p == part)
+            .unwrap_or_else(|| panic!("unknown part {part}"))
     };
     let mut last = 0;
     let mut parts_seen = std::collections::BTreeSet::new();

@@ -64,27 +64,38 @@ pub fn corner_sectors(
     radius: &[f64; 8],
 ) -> [[f64; 3]; 8] {
     let rotation = cube_rotation();
-    let traced: [Option<Vec<u32>>; 12] = std::array::from_fn(|k| Some(curves[k].clone()));
+    let traced = curves.each_ref().map(|c| Some(c.as_slice()));
     std::array::from_fn(|ci| {
         let c = corners[ci];
         let Some(frame) = corner_frame(mesh, c, radius[ci]) else {
             return [f64::NAN; 3];
         };
-        let pc = mesh.positions[c as usize];
         let dir: Vec<Option<f64>> = rotation[ci]
             .iter()
-            .map(|&to| {
-                let k = cube_edge(ci as u8, to)?;
-                let curve = traced[k].as_ref()?;
-                let v = departure_vertex(mesh, curve, EDGES[k][0] == ci as u8, pc, radius[ci])?;
-                Some(frame_angle(&frame, pc, mesh.positions[v as usize]))
-            })
+            .map(|&to| departure_angle(mesh, &traced, &frame, ci as u8, c, to, radius[ci]))
             .collect();
         std::array::from_fn(|j| match (dir[j], dir[(j + 1) % 3]) {
             (Some(a), Some(b)) => (b - a).rem_euclid(std::f64::consts::TAU).to_degrees(),
             _ => f64::NAN,
         })
     })
+}
+
+/// The angle in `frame` at which the curve from corner `ci` (vertex `c`) towards corner `to`
+/// leaves, taken at its [`departure_vertex`]; `None` while that curve is not traced.
+fn departure_angle(
+    mesh: &WorkingMesh,
+    curves: &[Option<&[u32]>; 12],
+    frame: &[DVec3; 3],
+    ci: u8,
+    c: u32,
+    to: u8,
+    r: f64,
+) -> Option<f64> {
+    let k = cube_edge(ci, to)?;
+    let pc = mesh.positions[c as usize];
+    let v = departure_vertex(mesh, curves[k]?, EDGES[k][0] == ci, pc, r)?;
+    Some(frame_angle(frame, pc, mesh.positions[v as usize]))
 }
 
 /// The vertex of `curve` that gives its departure direction at the corner at `pc`: the first
@@ -328,13 +339,8 @@ fn cone_target(
     let other = if p == ci { q } else { p };
     let rot = rotation[ci as usize];
     let j_new = rot.iter().position(|&x| x == other)?;
-    let pc = mesh.positions[c as usize];
-    let direction = |to: u8| -> Option<f64> {
-        let k = cube_edge(ci, to)?;
-        let curve = curves[k].as_ref()?;
-        let v = departure_vertex(mesh, curve, EDGES[k][0] == ci, pc, r)?;
-        Some(frame_angle(frame, pc, mesh.positions[v as usize]))
-    };
+    let traced = curves.each_ref().map(|c| c.as_deref());
+    let direction = |to: u8| departure_angle(mesh, &traced, frame, ci, c, to, r);
     let before = direction(rot[(j_new + 2) % 3]);
     let after = direction(rot[(j_new + 1) % 3]);
     let third = std::f64::consts::TAU / 3.0;

@@ -449,7 +449,7 @@ impl Problem<'_> {
 
     /// Energy at `pos`, gradient over the dofs into `g`, smallest determinant.
     fn eval(&self, pos: &[DVec3], eps: f64, g: Option<&mut [f64]>) -> (f64, f64) {
-        let (e, dmin, _) = self.eval_full(pos, eps, g);
+        let (e, dmin, _) = self.eval_with(pos, eps, g, false);
         (e, dmin)
     }
 
@@ -457,6 +457,18 @@ impl Problem<'_> {
     /// `⌊n⁻/30⌋`-th smallest virtual-hex minimum (`n⁻` the inverted ones), so one hopeless
     /// corner cannot hold ε, and with it the whole mesh's untangling pressure, at its level.
     fn eval_full(&self, pos: &[DVec3], eps: f64, g: Option<&mut [f64]>) -> (f64, f64, f64) {
+        self.eval_with(pos, eps, g, true)
+    }
+
+    /// The shared body; the robust minimum (a selection over all virtual hexes) only when
+    /// `robust`, so the L-BFGS evaluations do not pay for it.
+    fn eval_with(
+        &self,
+        pos: &[DVec3],
+        eps: f64,
+        g: Option<&mut [f64]>,
+        robust: bool,
+    ) -> (f64, f64, f64) {
         let vh = &self.topo.vhex;
         let terms = par::map(&self.active, |&v| {
             let v = v as usize;
@@ -468,11 +480,11 @@ impl Problem<'_> {
             e += t.0;
             dmin = dmin.min(t.2);
         }
-        let mut dets: Vec<f64> = terms.iter().map(|t| t.2).collect();
-        let inverted = dets.iter().filter(|&&d| d <= 0.0).count();
-        let robust = if dets.is_empty() {
+        let robust = if !robust || terms.is_empty() {
             dmin
         } else {
+            let mut dets: Vec<f64> = terms.iter().map(|t| t.2).collect();
+            let inverted = dets.iter().filter(|&&d| d <= 0.0).count();
             let k = (inverted / ROBUST_DIVISOR).min(dets.len() - 1);
             *dets.select_nth_unstable_by(k, f64::total_cmp).1
         };
