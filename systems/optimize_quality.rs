@@ -1,25 +1,35 @@
 //! Worst-scaled-Jacobian optimisation of the pillowed T-mesh (paper §3.3, Eq. 3–4, Fig. 10).
 //!
-//! Reads: `PILLOW`, `SMOOTH_POS`, `SURFACE_MAP`, config
-//! `untangle`, `optimize`. Writes: `CONTROL_POINTS` (component `ControlPoint` on every node, resource
+//! Reads: `PILLOW`, `PILLOW_POS`, `SMOOTH_POS`, `SURFACE_MAP`, config `untangle`, `optimize`.
+//! Writes: `CONTROL_POINTS` (component `ControlPoint` on every node, resource
 //! `quality_report`). For each node the position maximising the worst corner scaled
-//! Jacobian over its adjacent virtual hexes, after a global untangling phase
-//! (`quality::untangle`: regularised shape energy over all interior nodes at once, L-BFGS,
-//! which the per-node LP cannot replace on regionally folded octrees) (an element with an edge T-junction counts as 2,
-//! with a face T-junction as 4) by an exact small LP per node (`quality::optimize`: the corner
-//! determinants are affine in the node position), over the colour classes of a deterministic
-//! graph colouring (parallel within a class, Gauss–Seidel between classes), until the worst
-//! value stops improving. Boundary copies are optimised within the surface as in `smooth`.
-//! Cost: O(sweeps · virtual hexes · LP).
+//! Jacobian over its adjacent virtual hexes (an element with an edge T-junction counts as 2,
+//! with a face T-junction as 4), after a global untangling phase (`quality::untangle`:
+//! regularised shape energy over all interior nodes at once, L-BFGS, which the per-node LP
+//! cannot replace on regionally folded octrees), by an exact small LP per node
+//! (`quality::optimize`: the corner determinants are affine in the node position), over the
+//! colour classes of a deterministic graph colouring (parallel within a class, Gauss–Seidel
+//! between classes), until the worst value stops improving. Boundary copies are optimised
+//! within the surface as in `smooth`.
+//!
+//! Retries: when the attempt from the smoothed positions leaves inverted elements (at most
+//! `optimize.retry_max_fraction` of them), untangling and optimisation run again, up to
+//! `optimize.retries` times, until one attempt leaves none: from the pillowed (unsmoothed)
+//! positions, then from the smoothed and the pillowed positions with the other
+//! `untangle.boundary` mode (copies fixed instead of sliding). The best attempt is kept
+//! (fewer inverted elements, then the higher worst value); `quality.attempts` in the report
+//! lists all. Where the untangler ends depends on where it starts and on which nodes move,
+//! and no single start is best on every mesh. Every attempt is deterministic, so the kept
+//! one is too. Cost: O(sweeps · virtual hexes · LP) per attempt.
 
 use crate::access::Data;
-use crate::components::{ControlPoint, SmoothPos};
+use crate::components::{ControlPoint, PillowPos, SmoothPos};
 use crate::config::Config;
 use crate::error::StageError;
 use crate::quality::columns::{gather, scatter};
 use crate::quality::surface::SurfaceConstraint;
 use crate::quality::{self};
-use crate::resources::QualityStats;
+use crate::resources::{QualityAttempt, QualityStart, QualityStats};
 use crate::stage::{Ctx, Diagnostic, StageDesc, StageId, StageKind, StageReport};
 
 /// Descriptor.
@@ -27,6 +37,7 @@ pub const DESC: StageDesc = StageDesc {
     id: StageId::OptimizeQuality,
     kind: StageKind::Numeric,
     reads: Data::PILLOW
+        .union(Data::PILLOW_POS)
         .union(Data::SMOOTH_POS)
         .union(Data::SURFACE_MAP),
     writes: Data::CONTROL_POINTS,
@@ -45,22 +56,67 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
     let smooth = ctx.res.smooth_report.clone().ok_or(StageError::Missing {
         what: "smooth_report",
     })?;
-    let mut pos = gather::<SmoothPos>(ctx.world, &qm.nodes, |p| p.0)?;
     let constraint = SurfaceConstraint::new(map.as_ref(), &qm.charts);
-    let untangle = quality::untangle_with_progress(
-        &qm.topology,
-        &mut pos,
-        &constraint,
-        &ctx.config.untangle,
-        ctx.progress,
-    )?;
-    let report = quality::optimize_with_progress(
-        &qm.topology,
-        &mut pos,
-        &constraint,
-        &ctx.config.optimize,
-        ctx.progress,
-    )?;
+    let attempt = |start: QualityStart, sliding: bool| -> Result<_, StageError> {
+        let mut pos = match start {
+            QualityStart::Smoothed => gather::<SmoothPos>(ctx.world, &qm.nodes, |p| p.0)?,
+            QualityStart::Pillowed => gather::<PillowPos>(ctx.world, &qm.nodes, |p| p.0)?,
+        };
+        let mut untangle_cfg = ctx.config.untangle.clone();
+        untangle_cfg.boundary = sliding;
+        let untangle = quality::untangle_with_progress(
+            &qm.topology,
+            &mut pos,
+            &constraint,
+            &untangle_cfg,
+            ctx.progress,
+        )?;
+        let optimize = quality::optimize_with_progress(
+            &qm.topology,
+            &mut pos,
+            &constraint,
+            &ctx.config.optimize,
+            ctx.progress,
+        )?;
+        let summary = QualityAttempt {
+            start,
+            sliding_boundary: sliding,
+            negative_before: untangle.before.negative,
+            untangle_rounds: untangle.rounds,
+            sweeps: optimize.sweeps,
+            negative: optimize.after.negative,
+            worst: optimize.after.worst,
+        };
+        Ok((pos, untangle, optimize, summary))
+    };
+    let sliding = ctx.config.untangle.boundary;
+    let plan = [
+        (QualityStart::Smoothed, sliding),
+        (QualityStart::Pillowed, sliding),
+        (QualityStart::Smoothed, !sliding),
+        (QualityStart::Pillowed, !sliding),
+    ];
+    let mut best = attempt(plan[0].0, plan[0].1)?;
+    let mut attempts = vec![best.3.clone()];
+    let retry = best.2.after.negative as f64
+        <= ctx.config.optimize.retry_max_fraction * best.2.after.elements as f64;
+    let n_retries = if retry {
+        ctx.config.optimize.retries as usize
+    } else {
+        0
+    };
+    for &(start, sliding) in plan.iter().skip(1).take(n_retries) {
+        if best.3.negative == 0 {
+            break;
+        }
+        let other = attempt(start, sliding)?;
+        attempts.push(other.3.clone());
+        let (a, b) = (&other.3, &best.3);
+        if a.negative < b.negative || (a.negative == b.negative && a.worst > b.worst) {
+            best = other;
+        }
+    }
+    let (pos, untangle, report, kept) = best;
     let mut diagnostics = Vec::new();
     if report.after.negative > 0 {
         diagnostics.push(Diagnostic::new(
@@ -79,6 +135,9 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
         smooth,
         untangle,
         optimize: report,
+        start: kept.start,
+        sliding_boundary: kept.sliding_boundary,
+        attempts,
     };
     scatter(ctx.world, &nodes, &pos, ControlPoint)?;
     ctx.res.quality_report = Some(stats);

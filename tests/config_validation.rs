@@ -14,7 +14,7 @@ const ALWAYS_BAD: [&str; 11] = [
 ];
 
 /// Further bad values per key (range ends, types); every numeric key must be listed.
-const BAD: [(&str, &[&str]); 30] = [
+const BAD: [(&str, &[&str]); 32] = [
     ("untangle.max_rounds", &["10001", "1.5"]),
     ("untangle.iterations", &["0", "100001"]),
     ("untangle.theta", &["1", "1.5"]),
@@ -30,6 +30,8 @@ const BAD: [(&str, &[&str]); 30] = [
     ("optimize.min_gain", &["1.5", "1e9"]),
     ("optimize.node_steps", &["0", "101"]),
     ("optimize.patience", &["0", "1001"]),
+    ("optimize.retries", &["4", "1.5"]),
+    ("optimize.retry_max_fraction", &["1.5", "1e9"]),
     ("optimize.tolerance", &["1.5", "1e9"]),
     ("optimize.trust_box", &["0", "1.5"]),
     ("pillow.c", &["0", "1.5"]),

@@ -195,13 +195,23 @@ fn control_points_are_identical_for_one_and_two_threads() {
     assert_eq!(points(1), points(2));
 }
 
-/// The default untangling + optimisation on two paper-sized meshes: duck_319's octree has 353
-/// inverted elements after smoothing, egea_4500's 25; both end with none (measured worst:
-/// duck 0.60, egea 0.63 with the balanced corner cones, 0.18 and 0.24 without them; the
-/// paper's Table 1 reaches 0.01–0.08).
+/// The default untangling + optimisation on four paper-sized meshes: duck_319's octree has
+/// 353 inverted elements after smoothing, egea_4500's 25, fish_2674's 1,051, cow_3661's 906;
+/// all end with none (measured worst: duck 0.59, egea 0.63 with the balanced corner cones, 0.18
+/// and 0.24 without them; fish 0.008 and cow 0.115 through the retries of `optimize_quality`;
+/// the paper's Table 1 reaches 0.01–0.08).
 #[test]
 fn default_quality_pipeline_untangles_paper_meshes() {
-    for (rel, goal) in [("paper/duck_319.obj", 0.5), ("paper/egea_4500.obj", 0.55)] {
+    for (rel, goal) in [
+        ("paper/duck_319.obj", 0.5),
+        ("paper/egea_4500.obj", 0.55),
+        // The smoothed start leaves 2 inverted elements, the retry from the pillowed
+        // positions none (worst 0.008).
+        ("paper/fish_2674.obj", 0.005),
+        // Inverted elements after the four attempts: 18 (smoothed start, sliding copies), 4
+        // (pillowed, sliding), 3 (smoothed, fixed copies), 0 (pillowed, fixed; worst 0.115).
+        ("paper/cow_3661.obj", 0.1),
+    ] {
         let e = run(rel, Config::paper_defaults());
         let q = e.resources().quality_report.as_ref().expect("optimised");
         assert!(
@@ -227,6 +237,102 @@ fn default_quality_pipeline_untangles_paper_meshes() {
         // The optimiser starts where untangling ended.
         assert_eq!(q.optimize.before, q.untangle.after, "{rel}");
     }
+}
+
+/// The retries of `optimize_quality` (config `optimize.retries`): with 3 untangling rounds
+/// duck_319 keeps inverted elements from the smoothed start, so the stage tries again — from
+/// the pillowed positions, then with fixed boundary copies from both — until an attempt leaves
+/// none. Every attempt is reported with the inverted elements of its start positions, the
+/// kept one is the best (fewer inverted, then higher worst), the control points are its
+/// result, and the first attempt is exactly the run without retries.
+#[test]
+fn the_retries_keep_the_best_attempt() {
+    use tsolid::components::{PillowPos, SmoothPos};
+    use tsolid::resources::QualityStart;
+    let rel = "paper/duck_319.obj";
+    let column = |e: &Engine, which: u8| -> Vec<DVec3> {
+        let qm = e.resources().quality_mesh.as_ref().expect("pillow ran");
+        qm.nodes
+            .iter()
+            .map(|&n| match which {
+                0 => e.world().get::<&PillowPos>(n).expect("pillowed").0,
+                1 => e.world().get::<&SmoothPos>(n).expect("smoothed").0,
+                _ => e.world().get::<&ControlPoint>(n).expect("optimised").0,
+            })
+            .collect()
+    };
+    let e = run(rel, config(20));
+    let qm = e.resources().quality_mesh.as_ref().expect("pillow ran");
+    let q = e.resources().quality_report.as_ref().expect("optimised");
+    let plan = [
+        (QualityStart::Smoothed, true),
+        (QualityStart::Pillowed, true),
+        (QualityStart::Smoothed, false),
+        (QualityStart::Pillowed, false),
+    ];
+    let a = &q.attempts;
+    assert!((2..=4).contains(&a.len()), "{a:?}");
+    for (i, t) in a.iter().enumerate() {
+        assert_eq!((t.start, t.sliding_boundary), plan[i], "{a:?}");
+        // The retries stop at the first attempt that untangled the mesh.
+        if i + 1 < a.len() {
+            assert!(t.negative > 0, "{a:?}");
+        }
+    }
+    assert!(a.len() == 4 || a[a.len() - 1].negative == 0, "{a:?}");
+    assert!(a[0].negative > 0, "{a:?}");
+    let vhex = &qm.topology.vhex;
+    let (pillowed, smoothed) = (
+        vhex.report(&column(&e, 0)).negative,
+        vhex.report(&column(&e, 1)).negative,
+    );
+    for t in a {
+        let start = match t.start {
+            QualityStart::Smoothed => smoothed,
+            QualityStart::Pillowed => pillowed,
+        };
+        assert_eq!(t.negative_before, start, "{t:?}");
+    }
+    let kept = a
+        .iter()
+        .reduce(|b, t| {
+            if t.negative < b.negative || (t.negative == b.negative && t.worst > b.worst) {
+                t
+            } else {
+                b
+            }
+        })
+        .expect("one attempt at least");
+    assert_eq!(
+        (q.start, q.sliding_boundary),
+        (kept.start, kept.sliding_boundary)
+    );
+    let after = vhex.report(&column(&e, 2));
+    assert_eq!(after, q.optimize.after);
+    assert_eq!((after.negative, after.worst), (kept.negative, kept.worst));
+    assert_eq!(q.optimize.before, q.untangle.after);
+    assert_eq!(q.untangle.before.negative, kept.negative_before);
+
+    let mut no_retry = config(20);
+    no_retry.optimize.retries = 0;
+    let e1 = run(rel, no_retry);
+    let q1 = e1.resources().quality_report.as_ref().expect("optimised");
+    assert_eq!(q1.attempts, vec![a[0].clone()]);
+    assert_eq!(
+        (q1.start, q1.sliding_boundary),
+        (QualityStart::Smoothed, true)
+    );
+    assert_eq!(
+        (q1.optimize.after.negative, q1.optimize.after.worst),
+        (a[0].negative, a[0].worst)
+    );
+
+    // Above `retry_max_fraction` there is no retry.
+    let mut capped = config(20);
+    capped.optimize.retry_max_fraction = 0.0;
+    let e2 = run(rel, capped);
+    let q2 = e2.resources().quality_report.as_ref().expect("optimised");
+    assert_eq!(q2.attempts, vec![a[0].clone()]);
 }
 
 fn q_negative_ok(e: &Engine) -> bool {

@@ -78,6 +78,21 @@ pub struct OptimizeConfig {
     /// LP model of untangled neighbourhoods (tangled ones always use
     /// [`LpModel::FrozenNormaliser`]). Default [`LpModel::Linearised`].
     pub model: LpModel,
+    /// Further attempts of `optimize_quality` when untangling and optimisation from the
+    /// smoothed positions leave inverted elements, in this order until one leaves none: from
+    /// the pillowed (unsmoothed) positions; from the smoothed positions with the other
+    /// [`super::UntangleConfig::boundary`] mode (copies fixed instead of sliding, by
+    /// default); from the pillowed positions with the other mode. The better result is
+    /// kept (fewer inverted elements, then the higher worst value). Default 3 (all): where
+    /// the untangler ends depends on where it starts and on which nodes move, and no one
+    /// start wins on every mesh (fish_2674 2 → 0 inverted from the pillowed positions,
+    /// cow_3661 18 → 0 from the pillowed positions with fixed copies; README "Status").
+    /// Range 0..=3.
+    pub retries: u32,
+    /// No retry when the first attempt leaves more than this fraction of the elements
+    /// inverted (a retry costs a whole attempt, and on meshes that far from untangled none
+    /// reached zero: armadillo 11 %, sword 3.8 %). Default 0.01. Range [0, 1].
+    pub retry_max_fraction: f64,
 }
 
 /// Which LP a node solves when its neighbourhood is untangled.
@@ -107,6 +122,8 @@ impl OptimizeConfig {
             max_shrinks: 4,
             min_gain: 1e-9,
             model: LpModel::Linearised,
+            retries: 3,
+            retry_max_fraction: 0.01,
         }
     }
 
@@ -147,6 +164,18 @@ impl OptimizeConfig {
             f64::from(self.patience),
             (1..=1000).contains(&self.patience),
             "1 <= patience <= 1000",
+        )?;
+        check(
+            "optimize.retries",
+            f64::from(self.retries),
+            self.retries <= 3,
+            "at most 3",
+        )?;
+        check(
+            "optimize.retry_max_fraction",
+            self.retry_max_fraction,
+            (0.0..=1.0).contains(&self.retry_max_fraction),
+            "0 <= retry_max_fraction <= 1",
         )?;
         check(
             "optimize.max_shrinks",

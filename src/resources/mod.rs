@@ -16,7 +16,9 @@ mod radial_map;
 mod tspline_model;
 
 pub use octree_index::{NodesByKind, OctreeIndex, OctreeReport, RefinementSummary};
-pub use quality_mesh::{is_constrained, PillowSummary, QualityMesh, QualityStats};
+pub use quality_mesh::{
+    is_constrained, PillowSummary, QualityAttempt, QualityMesh, QualityStart, QualityStats,
+};
 pub use radial_map::{RadialMap, RadialShape};
 pub use surface_map::{CubeSurfaceMap, SurfaceSample};
 pub use surface_stats::SurfaceStats;

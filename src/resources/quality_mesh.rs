@@ -84,6 +84,44 @@ pub struct QualityStats {
     pub untangle: UntangleReport,
     /// Optimisation (its `after` is the paper's Table 1 "T-mesh Jacobian").
     pub optimize: OptimizeReport,
+    /// Where the kept untangling and optimisation started.
+    pub start: QualityStart,
+    /// Whether the kept attempt let the boundary copies slide in the surface while untangling
+    /// (`untangle.boundary`, or its opposite on the third and fourth attempts).
+    pub sliding_boundary: bool,
+    /// Every attempt `optimize_quality` made, in order (one, or more when the first left
+    /// inverted elements; config `optimize.retries`); `untangle` and `optimize` above are
+    /// those of the kept one.
+    pub attempts: Vec<QualityAttempt>,
+}
+
+/// The positions an untangling + optimisation attempt starts from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum QualityStart {
+    /// The output of `smooth` (the first attempt).
+    Smoothed,
+    /// The output of `pillow`, before smoothing (the retry).
+    Pillowed,
+}
+
+/// Outcome of one attempt of `optimize_quality`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct QualityAttempt {
+    /// Start positions.
+    pub start: QualityStart,
+    /// Whether boundary copies slid in the surface while untangling.
+    pub sliding_boundary: bool,
+    /// Inverted elements at the start.
+    pub negative_before: u64,
+    /// Untangling rounds.
+    pub untangle_rounds: u32,
+    /// Optimisation sweeps.
+    pub sweeps: u32,
+    /// Inverted elements at the end.
+    pub negative: u64,
+    /// Worst element quality at the end.
+    pub worst: f64,
 }
 
 impl QualityMesh {
@@ -137,6 +175,7 @@ impl Fingerprint for QualityStats {
         h.u64(a.elements as u64);
         a.worst.fingerprint(h);
         h.u64(u64::from(self.optimize.sweeps));
+        h.u64(self.attempts.len() as u64);
     }
 }
 
