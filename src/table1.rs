@@ -375,8 +375,8 @@ impl Table {
 pub const PAPER_SOURCE: &str = "Y. Zhang, W. Wang, T. J. R. Hughes, Solid T-spline Construction \
     from Boundary Representations for Genus-Zero Geometry, ICES Report 11-40 (2011), Table 1";
 
-/// `12345` → `"12,345"`.
-fn thousands(n: usize) -> String {
+/// `12345` → `"12,345"` (the number format of [`Table::to_markdown`]).
+pub fn thousands(n: usize) -> String {
     let digits = n.to_string();
     let mut out = String::new();
     for (i, c) in digits.chars().enumerate() {

@@ -6,7 +6,7 @@ mod common;
 use std::path::PathBuf;
 
 use tsolid::report::{self, InputInfo};
-use tsolid::table1::{self, PaperRow, Table1Error, PAPER_TABLE_1};
+use tsolid::table1::{self, thousands, PaperRow, Table1Error, PAPER_TABLE_1};
 use tsolid::{Config, Engine};
 
 fn short_config() -> Config {
@@ -175,16 +175,4 @@ fn a_missing_mesh_is_named_before_anything_runs() {
     assert_eq!(err.exit_code(), 1);
     assert!(err.to_string().contains("fish_2674.obj"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
-}
-
-fn thousands(n: usize) -> String {
-    let s = n.to_string();
-    let mut out = String::new();
-    for (i, c) in s.chars().enumerate() {
-        if i > 0 && (s.len() - i) % 3 == 0 {
-            out.push(',');
-        }
-        out.push(c);
-    }
-    out
 }

@@ -223,10 +223,11 @@ const MIN_ASPECT: f64 = 0.1;
 /// Polishing rounds move the neighbourhood of virtual hexes at or below this scaled Jacobian.
 const POLISH_BELOW: f64 = 0.2;
 
-/// χ(D, ε) and dχ/dD (module docs), in the cancellation-free form for D ≤ 0.
-/// See [`Problem::eval_full`]: ε follows the `⌊n⁻/ROBUST_DIVISOR⌋`-th smallest determinant.
+/// ε follows the `⌊n⁻/ROBUST_DIVISOR⌋`-th smallest virtual-hex determinant
+/// ([`Problem::eval_with`]).
 const ROBUST_DIVISOR: usize = 30;
 
+/// χ(D, ε) and dχ/dD (module docs), in the cancellation-free form for D ≤ 0.
 fn chi(d: f64, eps: f64) -> (f64, f64) {
     let r = (eps * eps + d * d).sqrt();
     let c = if d > 0.0 {
@@ -453,15 +454,11 @@ impl Problem<'_> {
         (e, dmin)
     }
 
-    /// [`Self::eval`] plus the *robust* smallest determinant that drives ε: the
-    /// `⌊n⁻/30⌋`-th smallest virtual-hex minimum (`n⁻` the inverted ones), so one hopeless
-    /// corner cannot hold ε, and with it the whole mesh's untangling pressure, at its level.
-    fn eval_full(&self, pos: &[DVec3], eps: f64, g: Option<&mut [f64]>) -> (f64, f64, f64) {
-        self.eval_with(pos, eps, g, true)
-    }
-
-    /// The shared body; the robust minimum (a selection over all virtual hexes) only when
-    /// `robust`, so the L-BFGS evaluations do not pay for it.
+    /// [`Self::eval`] plus, when `robust`, the *robust* smallest determinant that drives ε:
+    /// the `⌊n⁻/30⌋`-th smallest virtual-hex minimum (`n⁻` the inverted ones), so one
+    /// hopeless corner cannot hold ε, and with it the whole mesh's untangling pressure, at
+    /// its level (without `robust`, or with fewer than 30 inverted, the plain minimum; the
+    /// L-BFGS evaluations do not pay for the selection).
     fn eval_with(
         &self,
         pos: &[DVec3],
@@ -480,12 +477,17 @@ impl Problem<'_> {
             e += t.0;
             dmin = dmin.min(t.2);
         }
-        let robust = if !robust || terms.is_empty() {
+        let k = if robust {
+            terms.iter().filter(|t| t.2 <= 0.0).count() / ROBUST_DIVISOR
+        } else {
+            0
+        };
+        // k = 0 selects the minimum itself.
+        let robust = if k == 0 {
             dmin
         } else {
             let mut dets: Vec<f64> = terms.iter().map(|t| t.2).collect();
-            let inverted = dets.iter().filter(|&&d| d <= 0.0).count();
-            let k = (inverted / ROBUST_DIVISOR).min(dets.len() - 1);
+            let k = k.min(dets.len() - 1);
             *dets.select_nth_unstable_by(k, f64::total_cmp).1
         };
         if let Some(g) = g {
@@ -639,7 +641,7 @@ pub fn untangle_with_progress<C: NodeConstraint + ?Sized>(
         report.rounds += 1;
         report.iterations += u64::from(r.iterations);
         report.evaluations += u64::from(r.evaluations);
-        let (e, d, robust) = problem.eval_full(&work, eps, None);
+        let (e, d, robust) = problem.eval_with(&work, eps, None, true);
         dmin = d;
         report.min_det_per_round.push(dmin);
         // One pass of corner Jacobians serves the statistics and the next round's selection.
