@@ -28,6 +28,7 @@
 //! decodes but fails [`Config::validate`] is [`StateError::Malformed`] in part `config`.
 
 pub mod codec;
+mod validate;
 pub mod world;
 
 use std::any::TypeId;
@@ -117,6 +118,20 @@ pub enum StateError {
         /// Byte offset into the payload.
         offset: u64,
         /// What the decoder said.
+        message: String,
+    },
+    /// The payload decoded, but a resource contradicts itself, another resource or the world
+    /// (an index out of range, an entity that does not exist, a non-finite number, a derived
+    /// array that is not the one of the data it is derived from): a crafted file.
+    #[error("state file resource {resource} is inconsistent at {field}[{index}]: {message}")]
+    Inconsistent {
+        /// The resource (`input_mesh`, `octree_index`, …, or `world`).
+        resource: &'static str,
+        /// The field (or component type, for the world).
+        field: &'static str,
+        /// The element of the field (for the world: the entity index).
+        index: u64,
+        /// The offending numbers.
         message: String,
     },
     /// The world holds a component type missing from the component registry.
@@ -450,6 +465,25 @@ pub fn payload(engine: &Engine) -> Result<Vec<u8>, StateError> {
     Ok(out)
 }
 
+/// The payload of `engine` (the bytes of [`payload`]) and every number in it: offset into
+/// the payload, kind, and the path of struct and field names from the part (one of
+/// [`PARTS`]), e.g. `resources.ResourcesRef.octree_index.OctreeIndex.node_keys`. For
+/// structural mutation of state files (the crafted-state tests) and for locating a byte.
+pub fn payload_scalars(engine: &Engine) -> Result<(Vec<u8>, Vec<codec::Scalar>), StateError> {
+    check_registered(&engine.world)?;
+    let resources = resources_ref(&engine.res)?;
+    let mut out = Vec::new();
+    let err = |e: CodecError| StateError::Io(format!("cannot encode the state: {}", e.message));
+    let mut scalars = codec::encode_traced(&mut out, PARTS[0], &engine.config).map_err(err)?;
+    scalars.extend(codec::encode_traced(&mut out, PARTS[1], &engine.revisions).map_err(err)?);
+    scalars.extend(codec::encode_traced(&mut out, PARTS[2], &engine.diagnostics).map_err(err)?);
+    scalars.extend(codec::encode_traced(&mut out, PARTS[3], &engine.input_info).map_err(err)?);
+    scalars.extend(codec::encode_traced(&mut out, PARTS[4], &resources).map_err(err)?);
+    scalars
+        .extend(codec::encode_traced(&mut out, PARTS[5], &WorldRef(&engine.world)).map_err(err)?);
+    Ok((out, scalars))
+}
+
 /// FNV-1a 64 of the first 32 header bytes followed by the payload (so a flipped crate
 /// version is caught too).
 pub fn checksum(header: &[u8], payload: &[u8]) -> u64 {
@@ -615,9 +649,11 @@ pub fn from_bytes(bytes: &[u8]) -> Result<Engine, Error> {
         offset: 0,
         message: e.to_string(),
     })?;
+    let res = resources_from(resources)?;
+    validate::check(&res, &world)?;
     Ok(Engine {
         world,
-        res: resources_from(resources)?,
+        res,
         config,
         revisions,
         profile: Profile::default(),

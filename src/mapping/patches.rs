@@ -27,7 +27,8 @@ pub fn face_curve_mask(face: CubeFace) -> u16 {
     face.edges().iter().fold(0u16, |m, &(e, _)| m | (1 << e))
 }
 
-fn curve_masks(n: usize, curves: &[Vec<u32>; 12]) -> Vec<u16> {
+/// Per vertex of `n`, bit k set when the vertex lies on curve k.
+pub(crate) fn curve_masks(n: usize, curves: &[Vec<u32>; 12]) -> Vec<u16> {
     let mut mask = vec![0u16; n];
     for (k, curve) in curves.iter().enumerate() {
         for &v in curve {

@@ -39,7 +39,10 @@ impl de::Error for CodecError {
 
 /// Encodes `value` into bytes.
 pub fn to_bytes<T: Serialize + ?Sized>(value: &T) -> Result<Vec<u8>, CodecError> {
-    let mut out = Encoder { out: Vec::new() };
+    let mut out = Encoder {
+        out: Vec::new(),
+        trace: None,
+    };
     value.serialize(&mut out)?;
     Ok(out.out)
 }
@@ -89,20 +92,124 @@ where
 {
     let mut enc = Encoder {
         out: std::mem::take(out),
+        trace: None,
     };
     let result = f(&mut enc);
     *out = enc.out;
     result
 }
 
+/// What kind of number a [`Scalar`] is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ScalarKind {
+    /// A `bool` (one byte, 0 or 1).
+    Bool,
+    /// An unsigned integer of this many bytes (`char` is a 4-byte one).
+    Unsigned(u8),
+    /// A signed integer of this many bytes.
+    Signed(u8),
+    /// An `f32`.
+    F32,
+    /// An `f64`.
+    F64,
+    /// The `u64` length before a sequence, map, string or byte string.
+    Len,
+    /// The `u32` index of an enum variant.
+    Variant,
+    /// The option tag byte (0 none, 1 some).
+    Tag,
+}
+
+/// One number in an encoded value: where it is and what it means. Written by
+/// [`encode_traced`] for structural mutation of state files (the crafted-state tests) and
+/// for pointing at a byte of a payload.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Scalar {
+    /// Byte offset of its first byte.
+    pub offset: usize,
+    /// Its kind (and so its width).
+    pub kind: ScalarKind,
+    /// The struct names and field names leading to it, joined by `.` (sequence elements
+    /// and tuple positions add nothing), e.g. `OctreeIndex.node_keys`.
+    pub path: String,
+}
+
+impl ScalarKind {
+    /// Width in bytes.
+    pub fn width(self) -> usize {
+        match self {
+            ScalarKind::Bool | ScalarKind::Tag => 1,
+            ScalarKind::Unsigned(n) | ScalarKind::Signed(n) => usize::from(n),
+            ScalarKind::F32 | ScalarKind::Variant => 4,
+            ScalarKind::F64 | ScalarKind::Len => 8,
+        }
+    }
+}
+
+/// Encodes `value` onto `out` like [`encode_with`] and returns every number written, with
+/// offsets into `out` and paths starting at `root`. The bytes are exactly those of the
+/// untraced encoding.
+pub fn encode_traced<T: Serialize + ?Sized>(
+    out: &mut Vec<u8>,
+    root: &'static str,
+    value: &T,
+) -> Result<Vec<Scalar>, CodecError> {
+    let mut enc = Encoder {
+        out: std::mem::take(out),
+        trace: Some(Trace {
+            path: vec![root],
+            scalars: Vec::new(),
+        }),
+    };
+    let result = value.serialize(&mut enc);
+    *out = enc.out;
+    result?;
+    Ok(enc.trace.map(|t| t.scalars).unwrap_or_default())
+}
+
+struct Trace {
+    path: Vec<&'static str>,
+    scalars: Vec<Scalar>,
+}
+
 /// The writer half (a serde `Serializer`).
 pub struct Encoder {
     out: Vec<u8>,
+    trace: Option<Trace>,
 }
 
 impl Encoder {
+    fn variant(&mut self, index: u32) {
+        self.note(ScalarKind::Variant);
+        self.out.extend_from_slice(&index.to_le_bytes());
+    }
+
     fn len(&mut self, n: usize) {
+        self.note(ScalarKind::Len);
         self.out.extend_from_slice(&(n as u64).to_le_bytes());
+    }
+
+    /// Records a scalar about to be written at the current end of the output.
+    fn note(&mut self, kind: ScalarKind) {
+        if let Some(trace) = self.trace.as_mut() {
+            trace.scalars.push(Scalar {
+                offset: self.out.len(),
+                kind,
+                path: trace.path.join("."),
+            });
+        }
+    }
+
+    fn push_path(&mut self, name: &'static str) {
+        if let Some(trace) = self.trace.as_mut() {
+            trace.path.push(name);
+        }
+    }
+
+    fn pop_path(&mut self) {
+        if let Some(trace) = self.trace.as_mut() {
+            trace.path.pop();
+        }
     }
 }
 
@@ -123,59 +230,74 @@ impl ser::Serializer for &mut Encoder {
         false
     }
     fn serialize_bool(self, v: bool) -> Ok {
+        self.note(ScalarKind::Bool);
         self.out.push(u8::from(v));
         Ok(())
     }
     fn serialize_i8(self, v: i8) -> Ok {
+        self.note(ScalarKind::Signed(1));
         self.out.extend_from_slice(&v.to_le_bytes());
         Ok(())
     }
     fn serialize_i16(self, v: i16) -> Ok {
+        self.note(ScalarKind::Signed(2));
         self.out.extend_from_slice(&v.to_le_bytes());
         Ok(())
     }
     fn serialize_i32(self, v: i32) -> Ok {
+        self.note(ScalarKind::Signed(4));
         self.out.extend_from_slice(&v.to_le_bytes());
         Ok(())
     }
     fn serialize_i64(self, v: i64) -> Ok {
+        self.note(ScalarKind::Signed(8));
         self.out.extend_from_slice(&v.to_le_bytes());
         Ok(())
     }
     fn serialize_i128(self, v: i128) -> Ok {
+        self.note(ScalarKind::Signed(16));
         self.out.extend_from_slice(&v.to_le_bytes());
         Ok(())
     }
     fn serialize_u8(self, v: u8) -> Ok {
+        self.note(ScalarKind::Unsigned(1));
         self.out.push(v);
         Ok(())
     }
     fn serialize_u16(self, v: u16) -> Ok {
+        self.note(ScalarKind::Unsigned(2));
         self.out.extend_from_slice(&v.to_le_bytes());
         Ok(())
     }
     fn serialize_u32(self, v: u32) -> Ok {
+        self.note(ScalarKind::Unsigned(4));
         self.out.extend_from_slice(&v.to_le_bytes());
         Ok(())
     }
     fn serialize_u64(self, v: u64) -> Ok {
+        self.note(ScalarKind::Unsigned(8));
         self.out.extend_from_slice(&v.to_le_bytes());
         Ok(())
     }
     fn serialize_u128(self, v: u128) -> Ok {
+        self.note(ScalarKind::Unsigned(16));
         self.out.extend_from_slice(&v.to_le_bytes());
         Ok(())
     }
     fn serialize_f32(self, v: f32) -> Ok {
+        self.note(ScalarKind::F32);
         self.out.extend_from_slice(&v.to_bits().to_le_bytes());
         Ok(())
     }
     fn serialize_f64(self, v: f64) -> Ok {
+        self.note(ScalarKind::F64);
         self.out.extend_from_slice(&v.to_bits().to_le_bytes());
         Ok(())
     }
     fn serialize_char(self, v: char) -> Ok {
-        self.serialize_u32(u32::from(v))
+        self.note(ScalarKind::Unsigned(4));
+        self.out.extend_from_slice(&u32::from(v).to_le_bytes());
+        Ok(())
     }
     fn serialize_str(self, v: &str) -> Ok {
         self.serialize_bytes(v.as_bytes())
@@ -186,10 +308,12 @@ impl ser::Serializer for &mut Encoder {
         Ok(())
     }
     fn serialize_none(self) -> Ok {
+        self.note(ScalarKind::Tag);
         self.out.push(0);
         Ok(())
     }
     fn serialize_some<T: Serialize + ?Sized>(self, value: &T) -> Ok {
+        self.note(ScalarKind::Tag);
         self.out.push(1);
         value.serialize(self)
     }
@@ -200,10 +324,14 @@ impl ser::Serializer for &mut Encoder {
         Ok(())
     }
     fn serialize_unit_variant(self, _: &'static str, index: u32, _: &'static str) -> Ok {
-        self.serialize_u32(index)
+        self.variant(index);
+        Ok(())
     }
-    fn serialize_newtype_struct<T: Serialize + ?Sized>(self, _: &'static str, value: &T) -> Ok {
-        value.serialize(self)
+    fn serialize_newtype_struct<T: Serialize + ?Sized>(self, name: &'static str, value: &T) -> Ok {
+        self.push_path(name);
+        let result = value.serialize(&mut *self);
+        self.pop_path();
+        result
     }
     fn serialize_newtype_variant<T: Serialize + ?Sized>(
         self,
@@ -212,7 +340,7 @@ impl ser::Serializer for &mut Encoder {
         _: &'static str,
         value: &T,
     ) -> Ok {
-        self.serialize_u32(index)?;
+        self.variant(index);
         value.serialize(self)
     }
     fn serialize_seq(self, len: Option<usize>) -> Result<Self, CodecError> {
@@ -223,7 +351,8 @@ impl ser::Serializer for &mut Encoder {
     fn serialize_tuple(self, _: usize) -> Result<Self, CodecError> {
         Ok(self)
     }
-    fn serialize_tuple_struct(self, _: &'static str, _: usize) -> Result<Self, CodecError> {
+    fn serialize_tuple_struct(self, name: &'static str, _: usize) -> Result<Self, CodecError> {
+        self.push_path(name);
         Ok(self)
     }
     fn serialize_tuple_variant(
@@ -233,7 +362,7 @@ impl ser::Serializer for &mut Encoder {
         _: &'static str,
         _: usize,
     ) -> Result<Self, CodecError> {
-        self.serialize_u32(index)?;
+        self.variant(index);
         Ok(self)
     }
     fn serialize_map(self, len: Option<usize>) -> Result<Self, CodecError> {
@@ -241,7 +370,8 @@ impl ser::Serializer for &mut Encoder {
         self.len(len);
         Ok(self)
     }
-    fn serialize_struct(self, _: &'static str, _: usize) -> Result<Self, CodecError> {
+    fn serialize_struct(self, name: &'static str, _: usize) -> Result<Self, CodecError> {
+        self.push_path(name);
         Ok(self)
     }
     fn serialize_struct_variant(
@@ -251,32 +381,59 @@ impl ser::Serializer for &mut Encoder {
         _: &'static str,
         _: usize,
     ) -> Result<Self, CodecError> {
-        self.serialize_u32(index)?;
+        self.variant(index);
         Ok(self)
     }
 }
 
 macro_rules! compound {
-    ($trait:ident, $method:ident $(, $key:ident)?) => {
+    ($trait:ident, $method:ident, $end_pops:literal) => {
         impl ser::$trait for &mut Encoder {
             type Ok = ();
             type Error = CodecError;
-            fn $method<T: Serialize + ?Sized>(&mut self, $($key: &'static str,)? value: &T) -> Ok {
-                $(let _ = $key;)?
+            fn $method<T: Serialize + ?Sized>(&mut self, value: &T) -> Ok {
                 value.serialize(&mut **self)
             }
             fn end(self) -> Ok {
+                if $end_pops {
+                    self.pop_path();
+                }
                 Ok(())
             }
         }
     };
 }
-compound!(SerializeSeq, serialize_element);
-compound!(SerializeTuple, serialize_element);
-compound!(SerializeTupleStruct, serialize_field);
-compound!(SerializeTupleVariant, serialize_field);
-compound!(SerializeStruct, serialize_field, key);
-compound!(SerializeStructVariant, serialize_field, key);
+compound!(SerializeSeq, serialize_element, false);
+compound!(SerializeTuple, serialize_element, false);
+compound!(SerializeTupleStruct, serialize_field, true);
+compound!(SerializeTupleVariant, serialize_field, false);
+
+macro_rules! compound_fields {
+    ($trait:ident, $end_pops:literal) => {
+        impl ser::$trait for &mut Encoder {
+            type Ok = ();
+            type Error = CodecError;
+            fn serialize_field<T: Serialize + ?Sized>(
+                &mut self,
+                key: &'static str,
+                value: &T,
+            ) -> Ok {
+                self.push_path(key);
+                let result = value.serialize(&mut **self);
+                self.pop_path();
+                result
+            }
+            fn end(self) -> Ok {
+                if $end_pops {
+                    self.pop_path();
+                }
+                Ok(())
+            }
+        }
+    };
+}
+compound_fields!(SerializeStruct, true);
+compound_fields!(SerializeStructVariant, false);
 
 impl ser::SerializeMap for &mut Encoder {
     type Ok = ();

@@ -211,6 +211,47 @@ impl Placement {
         })
     }
 
+    /// The placement [`Placement::from_octree_leaves`] makes of this one's own octree leaves
+    /// (elements `0..n_octree`) and pillow interval: equal to `self` for every placement
+    /// that function built. Used to check a placement read from a state file; `Err` names
+    /// the first element that is not an octree leaf of the cube, or the error of
+    /// `from_octree_leaves`.
+    pub fn rebuilt(&self) -> Result<Placement, String> {
+        if self.lmax > MAX_LMAX {
+            return Err(format!("depth {} above {MAX_LMAX}", self.lmax));
+        }
+        let side = 1i64 << self.lmax;
+        let mut leaves = Vec::with_capacity(self.n_octree);
+        for (i, e) in self.elements.iter().take(self.n_octree).enumerate() {
+            let s = e.hi[0].wrapping_sub(e.lo[0]);
+            let is_leaf = s > 0
+                && s <= side
+                && (s as u64).is_power_of_two()
+                && (0..3).all(|k| {
+                    e.lo[k] >= 0
+                        && e.lo[k] % s == 0
+                        && e.hi[k].wrapping_sub(e.lo[k]) == s
+                        && e.hi[k] <= side
+                });
+            if !is_leaf {
+                return Err(format!(
+                    "element {i} [{:?}, {:?}] is not an octree cell of a cube of side {side}",
+                    e.lo, e.hi
+                ));
+            }
+            let level = self.lmax - (s as u64).trailing_zeros();
+            leaves.push((level, e.lo.map(|x| (x / s) as u32)));
+        }
+        if self.n_octree > self.elements.len() {
+            return Err(format!(
+                "{} octree elements of {}",
+                self.n_octree,
+                self.elements.len()
+            ));
+        }
+        Placement::from_octree_leaves(self.lmax, &leaves, self.c_units).map_err(|e| e.to_string())
+    }
+
     /// Finest octree level; the unit is 2^-lmax of the cube edge.
     pub fn lmax(&self) -> u32 {
         self.lmax

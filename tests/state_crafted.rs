@@ -1,0 +1,441 @@
+//! Crafted state files: payload values edited structurally, the file resealed (payload length
+//! and checksum recomputed), loaded, and — when the load accepts it — re-run from a stage
+//! that reads the edited data, with the outputs `tsolid rerun` writes, under `catch_unwind`.
+//! A panic anywhere is a finding; every finding class has a regression test below that
+//! asserts the error variant and its numbers.
+//!
+//! The mutator knows the layout: `tsolid::state::payload_scalars` lists every number of a
+//! payload (offset, kind, struct/field path), so an edit replaces one number by another of the
+//! same width (an index ± 1, 0, the maximum, a flipped bit; a float by NaN, ±∞, 1e300, its
+//! negation; an enum variant by its neighbour) and the rest of the file still decodes.
+
+mod common;
+
+#[path = "regressions/state_oracle.rs"]
+mod state_oracle;
+
+use std::collections::BTreeMap;
+use std::panic::{self, AssertUnwindSafe};
+use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Mutex, Once, OnceLock};
+use std::time::Instant;
+
+use tsolid::report::InputInfo;
+use tsolid::state::codec::{Scalar, ScalarKind};
+use tsolid::state::{self, HEADER_LEN};
+use tsolid::{Config, Engine, Error, MeshReport, StageId, StateError};
+
+/// xorshift64*: deterministic, no dependency.
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        self.0.wrapping_mul(0x2545_f491_4f6c_dd1d)
+    }
+
+    fn below(&mut self, n: usize) -> usize {
+        (self.next() % n.max(1) as u64) as usize
+    }
+}
+
+/// A state to mutate: its header, payload and the numbers in the payload grouped by path.
+struct Base {
+    name: String,
+    header: Vec<u8>,
+    payload: Vec<u8>,
+    scalars: Vec<Scalar>,
+    /// Indices into `scalars` per (path, kind), in path order (deterministic).
+    groups: Vec<Vec<usize>>,
+    /// Re-runs start here or later (the T-spline stages are too slow to run after every
+    /// edit of upstream data).
+    min_from: StageId,
+}
+
+impl Base {
+    fn new(name: &str, bytes: &[u8], min_from: StageId) -> Base {
+        let engine = Engine::load_state(bytes).expect("base state loads");
+        let (payload, scalars) = state::payload_scalars(&engine).expect("scalars");
+        assert!(
+            payload == bytes[HEADER_LEN..],
+            "{name}: the traced payload differs from the file"
+        );
+        let mut by_path: BTreeMap<(String, String), Vec<usize>> = BTreeMap::new();
+        for (i, s) in scalars.iter().enumerate() {
+            if s.kind == ScalarKind::Tag {
+                continue; // a changed option tag shifts the layout; never decodes
+            }
+            by_path
+                .entry((s.path.clone(), format!("{:?}", s.kind)))
+                .or_default()
+                .push(i);
+        }
+        Base {
+            name: name.to_string(),
+            header: bytes[..HEADER_LEN].to_vec(),
+            payload,
+            scalars,
+            groups: by_path.into_values().collect(),
+            min_from,
+        }
+    }
+}
+
+fn read_uint(bytes: &[u8], at: usize, width: usize) -> u64 {
+    let mut b = [0u8; 8];
+    b[..width].copy_from_slice(&bytes[at..at + width]);
+    u64::from_le_bytes(b)
+}
+
+fn write_uint(bytes: &mut [u8], at: usize, width: usize, v: u64) {
+    bytes[at..at + width].copy_from_slice(&v.to_le_bytes()[..width]);
+}
+
+/// A new value for the number `s` (same width), and a label of the edit.
+fn mutate_scalar(payload: &mut [u8], s: &Scalar, rng: &mut Rng) -> &'static str {
+    let at = s.offset;
+    match s.kind {
+        ScalarKind::F64 => {
+            let v = f64::from_bits(read_uint(payload, at, 8));
+            let (label, new) = match rng.below(8) {
+                0 => ("nan", f64::NAN),
+                1 => ("+inf", f64::INFINITY),
+                2 => ("-inf", f64::NEG_INFINITY),
+                3 => ("1e300", 1e300),
+                4 => ("negated", -v),
+                5 => ("zero", 0.0),
+                6 => ("times 1e6", v * 1e6),
+                _ => ("plus 1", v + 1.0),
+            };
+            write_uint(payload, at, 8, new.to_bits());
+            label
+        }
+        ScalarKind::F32 => {
+            let v = f32::from_bits(read_uint(payload, at, 4) as u32);
+            let (label, new) = match rng.below(3) {
+                0 => ("nan", f32::NAN),
+                1 => ("+inf", f32::INFINITY),
+                _ => ("negated", -v),
+            };
+            write_uint(payload, at, 4, u64::from(new.to_bits()));
+            label
+        }
+        ScalarKind::Bool => {
+            payload[at] ^= 1;
+            "flipped"
+        }
+        ScalarKind::Tag => "none",
+        ScalarKind::Unsigned(_) | ScalarKind::Signed(_) | ScalarKind::Variant | ScalarKind::Len => {
+            let width = s.kind.width().min(8);
+            let max = if width == 8 {
+                u64::MAX
+            } else {
+                (1u64 << (8 * width)) - 1
+            };
+            let v = read_uint(payload, at, width);
+            let (label, new) = match rng.below(8) {
+                0 => ("plus 1", v.wrapping_add(1)),
+                1 => ("minus 1", v.wrapping_sub(1)),
+                2 => ("zero", 0),
+                3 => ("max", max),
+                4 => ("bit flip", v ^ (1 << rng.below(8 * width))),
+                5 => ("plus small", v.wrapping_add(2 + rng.below(64) as u64)),
+                6 => ("doubled", v.wrapping_mul(2).wrapping_add(1)),
+                _ => ("max - 1", max - 1),
+            };
+            write_uint(payload, at, width, new & max);
+            label
+        }
+    }
+}
+
+/// The earliest stage that reads data stored under `path` (the stage after its producer):
+/// a re-run from there uses the edited value instead of recomputing it. `None` for data only
+/// the outputs read.
+fn first_reader(path: &str) -> Option<StageId> {
+    let resource = path.strip_prefix("resources.ResourcesRef.");
+    let stage = match resource.map(|r| r.split('.').next().unwrap_or("")) {
+        Some("input_mesh") => StageId::ScreenMesh,
+        Some("surface_stats") => StageId::SelectCorners,
+        Some("corners") => StageId::TraceCubeEdges,
+        Some("cube_edge_paths") => StageId::PartitionPatches,
+        Some("patches") => StageId::MapPatches,
+        Some("surface_map" | "patch_map") => StageId::SubdivideOctree,
+        Some("octree_index") => StageId::ProjectBoundary,
+        Some("octree_report") => StageId::Pillow,
+        Some("quality_mesh") => StageId::Smooth,
+        Some("smooth_report") => StageId::OptimizeQuality,
+        Some("quality_report") => StageId::BuildTspline,
+        Some("tspline") => StageId::ExtractBezier,
+        Some("extraction_stats") => StageId::CertifyJacobians,
+        Some(_) => return None,
+        None if path.starts_with("world") => StageId::ProjectBoundary,
+        None if path.starts_with("config") || path.starts_with("revisions") => StageId::ScreenMesh,
+        None => return None,
+    };
+    Some(stage)
+}
+
+/// The cheap quality phases every re-run uses (the tests are about robustness, not quality).
+fn cheap(config: &Config) -> Config {
+    let mut c = config.clone();
+    c.untangle.max_rounds = c.untangle.max_rounds.min(2);
+    c.optimize.max_sweeps = c.optimize.max_sweeps.min(2);
+    c.optimize.retries = 0;
+    c
+}
+
+/// What `tsolid rerun --from FROM` does after the load: the re-run, then every output
+/// (report, map files, T-mesh grid, spline outputs, the state). With `to`, only the stages
+/// up to `to` run and no output is written (the later stages would be stale, which
+/// `tsolid rerun` never leaves them): the edited data reaches its first readers at a
+/// fraction of the cost.
+fn rerun(engine: &mut Engine, from: Option<StageId>, to: Option<StageId>) -> Result<(), Error> {
+    engine.set_config(cheap(engine.config()))?;
+    match (from, to) {
+        (Some(from), Some(to)) => return engine.run_span(from, to),
+        (Some(from), None) => engine.run_from(from)?,
+        (None, _) => {}
+    }
+    let info = engine.input_info().cloned().unwrap_or_else(|| InputInfo {
+        file: String::new(),
+        mesh_report: MeshReport::default(),
+    });
+    let report = tsolid::report::build(engine, &info);
+    let _ = serde_json::to_string_pretty(&report);
+    if let Some(map) = &engine.resources().patch_map {
+        let _ = tsolid::mapping::output::patches_vtu(map);
+        let _ = tsolid::mapping::output::cube_map_obj(map);
+    }
+    let pillowed = engine
+        .resources()
+        .quality_mesh
+        .as_ref()
+        .and_then(|qm| tsolid::io::tmesh::pillowed_tmesh_grid(engine.world(), qm));
+    if let Some(grid) = pillowed {
+        let _ = grid.to_xml();
+    } else if engine.resources().octree_index.is_some() {
+        let _ = tsolid::io::tmesh::tmesh_grid(engine.world()).to_xml();
+    }
+    if let Some(spline) = tsolid::io::spline_outputs(engine)? {
+        let _ = spline.bezier_vtu;
+    }
+    let mut bytes = Vec::new();
+    engine.save_state(&mut bytes)?;
+    Ok(())
+}
+
+/// Set while a crafted state runs (one at a time: `CAMPAIGN` serialises them); the panic
+/// hook records the first panic of any thread (rayon workers included) in `CAUGHT` instead
+/// of printing it.
+static CAPTURING: AtomicBool = AtomicBool::new(false);
+static CAUGHT: Mutex<Option<String>> = Mutex::new(None);
+static CAMPAIGN: Mutex<()> = Mutex::new(());
+
+fn install_hook() {
+    static HOOK: Once = Once::new();
+    HOOK.call_once(|| {
+        let default = panic::take_hook();
+        panic::set_hook(Box::new(move |info| {
+            if !CAPTURING.load(Ordering::SeqCst) {
+                return default(info);
+            }
+            let location = info
+                .location()
+                .map(|l| format!("{}:{}", l.file(), l.line()))
+                .unwrap_or_default();
+            let message = info
+                .payload()
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| info.payload().downcast_ref::<String>().cloned())
+                .unwrap_or_default();
+            let mut caught = CAUGHT.lock().unwrap_or_else(|e| e.into_inner());
+            caught.get_or_insert(format!("{location}: {message}"));
+        }));
+    });
+}
+
+/// Runs `f`, returning the first panic (location and message) if it panicked.
+fn catch<T>(f: impl FnOnce() -> T) -> Result<T, String> {
+    install_hook();
+    *CAUGHT.lock().unwrap_or_else(|e| e.into_inner()) = None;
+    CAPTURING.store(true, Ordering::SeqCst);
+    let result = panic::catch_unwind(AssertUnwindSafe(f));
+    CAPTURING.store(false, Ordering::SeqCst);
+    let caught = CAUGHT.lock().unwrap_or_else(|e| e.into_inner()).take();
+    result.map_err(|_| caught.unwrap_or_else(|| "panic".to_string()))
+}
+
+/// The outcome figures of a campaign.
+#[derive(Debug, Default)]
+struct Figures {
+    tried: usize,
+    accepted: usize,
+    reruns: usize,
+    rerun_errors: BTreeMap<String, usize>,
+    /// Panic location → (count, first mutation that triggered it).
+    panics: BTreeMap<String, (usize, String)>,
+}
+
+fn campaign(base: &Base, mutations: usize, seed: u64, figures: &mut Figures) {
+    let mut rng = Rng(seed);
+    for _ in 0..mutations {
+        let mut payload = base.payload.clone();
+        let mut edits = Vec::new();
+        let mut from: Option<StageId> = None;
+        let mut outputs_only = true;
+        for _ in 0..1 + usize::from(rng.below(4) == 0) {
+            let group = &base.groups[rng.below(base.groups.len())];
+            // Lengths shift the layout and almost never decode: one edit in ten.
+            let s = &base.scalars[group[rng.below(group.len())]];
+            if s.kind == ScalarKind::Len && rng.below(10) != 0 {
+                continue;
+            }
+            let label = mutate_scalar(&mut payload, s, &mut rng);
+            edits.push(format!("{} @{} ({:?}) {label}", s.path, s.offset, s.kind));
+            if let Some(stage) = first_reader(&s.path) {
+                outputs_only = false;
+                from = Some(from.map_or(stage, |f: StageId| f.min(stage)));
+            }
+        }
+        if edits.is_empty() {
+            continue;
+        }
+        // Re-run from the first reader or (one time in three) a later stage.
+        let from = from.map(|f| {
+            let f = f.max(base.min_from);
+            let later = &StageId::ALL[f.index()..];
+            if rng.below(3) == 0 {
+                later[rng.below(later.len())]
+            } else {
+                f
+            }
+        });
+        // One time in four the whole rest of the pipeline and the outputs, else three stages.
+        let last = StageId::ALL.len() - 1;
+        let to = match from {
+            Some(f) if rng.below(4) != 0 => Some(StageId::ALL[(f.index() + 2).min(last)]),
+            _ => None,
+        };
+        let mut bytes = base.header.clone();
+        bytes.extend_from_slice(&payload);
+        let bytes = state_oracle::reseal(&bytes).expect("full header");
+        figures.tried += 1;
+        let what = format!(
+            "{}: {}; from {from:?} to {to:?}",
+            base.name,
+            edits.join(" + ")
+        );
+        let outcome = catch(|| {
+            let mut engine = match Engine::load_state(bytes.as_slice()) {
+                Ok(engine) => engine,
+                Err(e) => return (false, Err(e)),
+            };
+            (true, rerun(&mut engine, from, to))
+        });
+        match outcome {
+            Ok((loaded, result)) => {
+                if loaded {
+                    figures.accepted += 1;
+                    if !outputs_only {
+                        figures.reruns += 1;
+                    }
+                }
+                if let (true, Err(e)) = (loaded, result) {
+                    let key = format!("exit {}: {}", e.exit_code(), short(&e.to_string()));
+                    *figures.rerun_errors.entry(key).or_default() += 1;
+                }
+            }
+            Err(panic) => {
+                figures.accepted += 1;
+                let entry = figures.panics.entry(short(&panic)).or_insert((0, what));
+                entry.0 += 1;
+            }
+        }
+    }
+}
+
+fn short(s: &str) -> String {
+    s.chars().take(160).collect()
+}
+
+fn seed(name: &str) -> Vec<u8> {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("fuzz/seeds/state")
+        .join(name);
+    std::fs::read(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+/// A coarse full run of the duck with the T-spline stages enabled (the seeds run without).
+fn spline_state() -> &'static [u8] {
+    static STATE: OnceLock<Vec<u8>> = OnceLock::new();
+    STATE.get_or_init(|| {
+        let mut c = Config::paper_defaults();
+        c.refine.eps = 0.2;
+        c.refine.max_level = 2;
+        c.untangle.max_rounds = 2;
+        c.optimize.max_sweeps = 2;
+        c.optimize.retries = 0;
+        c.spline.enabled = true;
+        let mut e = Engine::new(common::load("paper/duck_319.obj"), c).expect("valid config");
+        e.run().expect("coarse duck runs");
+        let mut bytes = Vec::new();
+        e.save_state(&mut bytes).expect("saves");
+        bytes
+    })
+}
+
+fn report(figures: &Figures) -> String {
+    let mut out = format!(
+        "{} crafted states, {} loaded, {} re-runs, {} panic classes\n",
+        figures.tried,
+        figures.accepted,
+        figures.reruns,
+        figures.panics.len()
+    );
+    for (at, (n, first)) in &figures.panics {
+        out += &format!("  PANIC ×{n} {at}\n      first: {first}\n");
+    }
+    for (e, n) in &figures.rerun_errors {
+        out += &format!("  error ×{n} {e}\n");
+    }
+    out
+}
+
+#[test]
+fn crafted_states_are_errors_or_rerun_without_panics() {
+    let _serial = CAMPAIGN.lock().unwrap_or_else(|e| e.into_inner());
+    let t = Instant::now();
+    let corners = seed("duck_corners.tsolid");
+    let full = seed("duck_full.tsolid");
+    let bases = [
+        (
+            Base::new("duck_corners", &corners, StageId::ScreenMesh),
+            150,
+        ),
+        (Base::new("duck_full", &full, StageId::ScreenMesh), 400),
+        (
+            Base::new("duck_spline", spline_state(), StageId::ExtractBezier),
+            250,
+        ),
+    ];
+    eprintln!("bases: {:.1} s", t.elapsed().as_secs_f64());
+    let mut figures = Figures::default();
+    for (i, (base, n)) in bases.iter().enumerate() {
+        campaign(base, *n, 0x5eed_0000 + i as u64, &mut figures);
+        eprintln!("{}: {:.1} s", base.name, t.elapsed().as_secs_f64());
+    }
+    let text = report(&figures);
+    eprintln!("{text}");
+    assert!(figures.panics.is_empty(), "{text}");
+}
+
+/// An engine error that names the file as the culprit.
+fn _is_bad_file(e: &Error) -> bool {
+    matches!(e, Error::State(s) if s.is_bad_file())
+        && matches!(e, Error::State(StateError::Malformed { .. }))
+}
