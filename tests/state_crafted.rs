@@ -276,7 +276,8 @@ struct Figures {
     tried: usize,
     accepted: usize,
     reruns: usize,
-    rerun_errors: BTreeMap<String, usize>,
+    /// Error of a re-run → (count, first mutation that gave it).
+    rerun_errors: BTreeMap<String, (usize, String)>,
     /// Panic location → (count, first mutation that triggered it).
     panics: BTreeMap<String, (usize, String)>,
 }
@@ -347,7 +348,7 @@ fn campaign(base: &Base, mutations: usize, seed: u64, figures: &mut Figures) {
                 }
                 if let (true, Err(e)) = (loaded, result) {
                     let key = format!("exit {}: {}", e.exit_code(), short(&e.to_string()));
-                    *figures.rerun_errors.entry(key).or_default() += 1;
+                    figures.rerun_errors.entry(key).or_insert((0, what)).0 += 1;
                 }
             }
             Err(panic) => {
@@ -400,8 +401,8 @@ fn report(figures: &Figures) -> String {
     for (at, (n, first)) in &figures.panics {
         out += &format!("  PANIC ×{n} {at}\n      first: {first}\n");
     }
-    for (e, n) in &figures.rerun_errors {
-        out += &format!("  error ×{n} {e}\n");
+    for (e, (n, first)) in &figures.rerun_errors {
+        out += &format!("  error ×{n} {e}\n      first: {first}\n");
     }
     out
 }
@@ -424,9 +425,14 @@ fn crafted_states_are_errors_or_rerun_without_panics() {
         ),
     ];
     eprintln!("bases: {:.1} s", t.elapsed().as_secs_f64());
+    // `TSOLID_CRAFTED_SCALE=k` runs k times as many mutations (a longer campaign by hand).
+    let scale: usize = std::env::var("TSOLID_CRAFTED_SCALE")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1);
     let mut figures = Figures::default();
     for (i, (base, n)) in bases.iter().enumerate() {
-        campaign(base, *n, 0x5eed_0000 + i as u64, &mut figures);
+        campaign(base, n * scale, 0x5eed_0000 + i as u64, &mut figures);
         eprintln!("{}: {:.1} s", base.name, t.elapsed().as_secs_f64());
     }
     let text = report(&figures);
@@ -438,4 +444,301 @@ fn crafted_states_are_errors_or_rerun_without_panics() {
 fn _is_bad_file(e: &Error) -> bool {
     matches!(e, Error::State(s) if s.is_bad_file())
         && matches!(e, Error::State(StateError::Malformed { .. }))
+}
+
+// ---------------------------------------------------------------------------------------
+// Regression tests: one per panic class the campaign found before `state::validate` (the
+// mutation that triggered it, then the named error it gives now).
+
+/// `bytes` with the `nth` number of kind `kind` under `path` (exact) replaced by `value`,
+/// resealed, loaded: the error (the load must fail).
+fn crafted_error(bytes: &[u8], path: &str, kind: ScalarKind, nth: usize, value: u64) -> StateError {
+    let engine = Engine::load_state(bytes).expect("base state loads");
+    let (mut payload, scalars) = state::payload_scalars(&engine).expect("scalars");
+    let s = scalars
+        .iter()
+        .filter(|s| s.path == path && s.kind == kind)
+        .nth(nth)
+        .unwrap_or_else(|| panic!("no number {nth} of kind {kind:?} at {path}"));
+    write_uint(&mut payload, s.offset, kind.width(), value);
+    let mut file = bytes[..HEADER_LEN].to_vec();
+    file.extend_from_slice(&payload);
+    let file = state_oracle::reseal(&file).expect("full header");
+    match Engine::load_state(file.as_slice()) {
+        Err(Error::State(e)) => {
+            assert!(e.is_bad_file(), "{e}");
+            assert_eq!(Error::State(e.clone()).exit_code(), 1, "{e}");
+            e
+        }
+        Err(e) => panic!("not a state error: {e}"),
+        Ok(_) => panic!("the crafted state {path}[{nth}] = {value} loads"),
+    }
+}
+
+/// The value of the `nth` number of kind `kind` under `path`.
+fn value_at(bytes: &[u8], path: &str, kind: ScalarKind, nth: usize) -> u64 {
+    let engine = Engine::load_state(bytes).expect("base state loads");
+    let (payload, scalars) = state::payload_scalars(&engine).expect("scalars");
+    let s = scalars
+        .iter()
+        .filter(|s| s.path == path && s.kind == kind)
+        .nth(nth)
+        .expect("number present");
+    read_uint(&payload, s.offset, kind.width())
+}
+
+fn inconsistent(e: &StateError) -> (&'static str, &'static str, u64, &str) {
+    match e {
+        StateError::Inconsistent {
+            resource,
+            field,
+            index,
+            message,
+        } => (resource, field, *index, message.as_str()),
+        other => panic!("expected Inconsistent, got {other:?}"),
+    }
+}
+
+const RES: &str = "resources.ResourcesRef.";
+const U32: ScalarKind = ScalarKind::Unsigned(4);
+
+#[test]
+fn input_mesh_triangle_index_out_of_range_is_inconsistent() {
+    // Was: src/mesh/mod.rs:71 index out of bounds (screen_mesh).
+    let path = format!("{RES}input_mesh.InputMesh.triangles");
+    let e = crafted_error(&seed("duck_corners.tsolid"), &path, U32, 0, 0xffff_fffe);
+    let (resource, field, _, message) = inconsistent(&e);
+    assert_eq!((resource, field), ("input_mesh", "triangles"));
+    assert!(message.contains("4294967294"), "{message}");
+}
+
+#[test]
+fn input_mesh_topology_offsets_are_checked() {
+    // Was: src/mesh/topology.rs:134 slice index starts at 1786 but ends at 1727
+    // (select_corners), src/mapping/curves.rs:203 (trace_cube_edges).
+    let bytes = seed("duck_corners.tsolid");
+    for (field, nth) in [
+        ("vertex_triangle_offsets", 100),
+        ("vertex_neighbor_offsets", 7),
+        ("vertex_neighbors", 40),
+    ] {
+        let path = format!("{RES}input_mesh.InputMesh.topology.MeshTopology.{field}");
+        let old = value_at(&bytes, &path, U32, nth);
+        let e = crafted_error(&bytes, &path, U32, nth, old + 5);
+        let (resource, f, index, message) = inconsistent(&e);
+        assert_eq!(resource, "input_mesh");
+        assert_eq!(f, format!("topology.{field}"));
+        assert_eq!(index, nth as u64, "{e}");
+        assert!(
+            message.starts_with(&format!(
+                "Some({}) where the triangles give Some({old})",
+                old + 5
+            )),
+            "{message}"
+        );
+    }
+}
+
+#[test]
+fn corner_out_of_range_is_inconsistent() {
+    // Was: src/mapping/curves.rs:419 index out of bounds: the len is 319 but the index is
+    // 4294967295 (trace_cube_edges).
+    let path = format!("{RES}corners.Corners.vertices");
+    let e = crafted_error(&seed("duck_corners.tsolid"), &path, U32, 3, u32::MAX.into());
+    assert_eq!(
+        inconsistent(&e),
+        (
+            "corners",
+            "corners",
+            3,
+            "4294967295 is out of range (there are 319)"
+        )
+    );
+}
+
+#[test]
+fn curves_off_the_mesh_edges_are_inconsistent() {
+    // Was: src/mapping/patches.rs:70 "invariant: consecutive curve vertices share an edge"
+    // (partition_patches), src/mapping/curves.rs:600 (map_patches).
+    let bytes = seed("duck_full.tsolid");
+    let traced = format!("{RES}cube_edge_paths.CubeEdgePaths.traced.TracedCurves.curves");
+    let second = value_at(&bytes, &traced, U32, 1);
+    let replacement = if second > 100 {
+        second - 100
+    } else {
+        second + 100
+    };
+    let e = crafted_error(&bytes, &traced, U32, 1, replacement);
+    let (resource, field, index, message) = inconsistent(&e);
+    assert_eq!((resource, field, index), ("cube_edge_paths", "curves", 0));
+    let start = value_at(&bytes, &traced, U32, 0);
+    assert_eq!(
+        message,
+        format!("curve 0: vertices {start} and {replacement} share no edge")
+    );
+    let layout = format!("{RES}patches.Patches.layout.PatchLayout.curves");
+    let e = crafted_error(&bytes, &layout, U32, 5, 0xffff_fffe);
+    let (resource, field, index, message) = inconsistent(&e);
+    assert_eq!((resource, field, index), ("patches", "curves", 0));
+    assert!(
+        message.starts_with("4294967294 is out of range (there are "),
+        "{message}"
+    );
+}
+
+#[test]
+fn working_mesh_triangles_out_of_range_are_inconsistent() {
+    // Was: src/mapping/patches.rs:170 (partition_patches), src/mapping/harmonic.rs:74
+    // (map_patches), src/resources/patch_map.rs:332 (subdivide_octree).
+    let bytes = seed("duck_full.tsolid");
+    for (resource, prefix) in [
+        (
+            "cube_edge_paths",
+            "cube_edge_paths.CubeEdgePaths.traced.TracedCurves",
+        ),
+        ("patches", "patches.Patches.layout.PatchLayout"),
+        ("patch_map", "patch_map.PatchMap"),
+    ] {
+        let path = format!("{RES}{prefix}.mesh.WorkingMesh.triangles");
+        let e = crafted_error(&bytes, &path, U32, 30, u32::MAX.into());
+        let (r, field, index, message) = inconsistent(&e);
+        assert_eq!((r, field, index), (resource, "mesh.triangles", 10));
+        assert!(
+            message.starts_with("4294967295 is out of range (there are "),
+            "{message}"
+        );
+    }
+    // n_input_vertices = 2⁶⁴−1 (was: src/mapping/working.rs:78 range end index out of range).
+    let path = format!("{RES}patches.Patches.layout.PatchLayout.mesh.WorkingMesh.n_input_vertices");
+    let e = crafted_error(&bytes, &path, ScalarKind::Unsigned(8), 0, u64::MAX);
+    let (r, field, _, message) = inconsistent(&e);
+    assert_eq!((r, field), ("patches", "mesh.n_input_vertices"));
+    assert!(
+        message.starts_with("18446744073709551615 input vertices in a mesh of "),
+        "{message}"
+    );
+}
+
+#[test]
+fn patch_map_curves_and_corners_out_of_range_are_inconsistent() {
+    // Was: src/resources/patch_map.rs:280 and :347 index out of bounds (subdivide_octree).
+    let bytes = seed("duck_full.tsolid");
+    let path = format!("{RES}patch_map.PatchMap.corners");
+    let e = crafted_error(&bytes, &path, U32, 2, 0xffff_fffe);
+    assert_eq!(
+        inconsistent(&e),
+        (
+            "patch_map",
+            "corners",
+            2,
+            "4294967294 is out of range (there are 319)"
+        )
+    );
+    let path = format!("{RES}patch_map.PatchMap.curves.CurveParams.vertices");
+    let e = crafted_error(&bytes, &path, U32, 3, u32::MAX.into());
+    let (r, field, index, message) = inconsistent(&e);
+    assert_eq!((r, field, index), ("patch_map", "curves", 0));
+    assert!(
+        message.starts_with("4294967295 is out of range (there are "),
+        "{message}"
+    );
+}
+
+#[test]
+fn octree_leaves_that_do_not_tile_the_cube_are_inconsistent() {
+    // Was: src/octree/relocate.rs:88 "invariant: every node of a split cell is a T-mesh
+    // node" (relocate_interior).
+    let bytes = seed("duck_full.tsolid");
+    let path = format!("{RES}octree_index.OctreeIndex.leaves.CellKey.level");
+    let level = value_at(&bytes, &path, ScalarKind::Unsigned(1), 0);
+    let e = crafted_error(&bytes, &path, ScalarKind::Unsigned(1), 0, level + 1);
+    let (r, field, index, message) = inconsistent(&e);
+    // Leaf 0 one level finer leaves a gap: the tiling through the leaves differs at leaf 1.
+    assert_eq!((r, field, index), ("octree_index", "leaves", 1));
+    assert!(message.contains("do not tile the unit cube"), "{message}");
+    let e = crafted_error(&bytes, &path, ScalarKind::Unsigned(1), 0, 200);
+    let (_, _, _, message) = inconsistent(&e);
+    assert!(
+        message.ends_with("at level 200 is outside the cube (at most level 20)"),
+        "{message}"
+    );
+}
+
+#[test]
+fn quality_mesh_copy_out_of_range_is_inconsistent() {
+    // Was: src/io/tmesh.rs:118 index out of bounds: the len is 333 but the index is
+    // 4294967294 (the tmesh.vtu writer).
+    let bytes = seed("duck_full.tsolid");
+    let engine = Engine::load_state(bytes.as_slice()).expect("loads");
+    let octree_nodes = engine
+        .resources()
+        .quality_mesh
+        .as_ref()
+        .expect("pillowed")
+        .n_octree_nodes;
+    let path = format!("{RES}quality_mesh.QualityMesh.copy_of");
+    let e = crafted_error(&bytes, &path, U32, 4, 0xffff_fffe);
+    assert_eq!(
+        inconsistent(&e),
+        (
+            "quality_mesh",
+            "copy_of",
+            4,
+            format!("4294967294 is out of range (there are {octree_nodes})").as_str()
+        )
+    );
+}
+
+#[test]
+fn tspline_topology_not_built_from_its_placement_is_inconsistent() {
+    // Was: src/tspline/extract.rs:622 (an IEN node past the node array) and :253 (a
+    // conflicting face naming an element past the element array), extract_bezier.
+    let bytes = spline_state();
+    let topo = format!("{RES}tspline.TSplineModel.topology.TSplineTopology");
+    let engine = Engine::load_state(bytes).expect("loads");
+    let t = &engine
+        .resources()
+        .tspline
+        .as_ref()
+        .expect("spline built")
+        .topology;
+    let (nodes, ien) = (t.nodes.len(), t.ien.len());
+    let path = format!("{topo}.ien.IenEntry.node");
+    let e = crafted_error(bytes, &path, U32, 0, 0xffff_fffe);
+    assert_eq!(
+        inconsistent(&e),
+        (
+            "tspline",
+            "topology",
+            0,
+            format!("ien ({ien} stored, {ien} built) is not the topology of its placement")
+                .as_str()
+        )
+    );
+    assert!(nodes > 0);
+    let path = format!("{topo}.conflicts.FaceConflict.face.InteriorFace.elements");
+    if t.conflicts.is_empty() {
+        return;
+    }
+    let e = crafted_error(bytes, &path, U32, 0, 0xffff_fffe);
+    let (r, field, _, message) = inconsistent(&e);
+    assert_eq!((r, field), ("tspline", "topology"));
+    assert!(message.starts_with("conflicts ("), "{message}");
+}
+
+#[test]
+fn world_with_nan_positions_or_dead_references_is_inconsistent() {
+    // Not a panic the campaign found (NaN positions give NaN outputs), but the rule: a
+    // non-finite stored position or a reference to a missing entity is named on load.
+    let bytes = seed("duck_full.tsolid");
+    let e = crafted_error(
+        &bytes,
+        "world.PhysCoord.DVec3",
+        ScalarKind::F64,
+        7,
+        f64::NAN.to_bits(),
+    );
+    let (r, field, _, message) = inconsistent(&e);
+    assert_eq!((r, field), ("world", "PhysCoord"));
+    assert!(message.contains("NaN"), "{message}");
 }
