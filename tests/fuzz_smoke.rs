@@ -337,6 +337,7 @@ fn mutated_state_seeds_are_named_errors_or_fixpoints() {
     let seeds = state_seeds();
     let mut rng = Rng(0x5eed_0f57_a7e5_0001);
     let (mut rejected, mut loaded, mut canonical) = (0usize, 0usize, 0usize);
+    let mut inconsistent = 0usize;
     for i in 0..STATE_MUTATIONS {
         let (_, seed) = if i % 10 == 9 {
             &seeds[seeds.len() - 1]
@@ -345,15 +346,26 @@ fn mutated_state_seeds_are_named_errors_or_fixpoints() {
         };
         let mutated = mutate_state(seed, &mut rng);
         match state_oracle::check_state_input(&mutated) {
-            StateOutcome::Rejected(_) => rejected += 1,
+            StateOutcome::Rejected(message) => {
+                rejected += 1;
+                inconsistent += usize::from(message.contains(" is inconsistent at "));
+            }
             StateOutcome::Loaded { canonical: c } => {
                 loaded += 1;
                 canonical += usize::from(c);
             }
         }
     }
-    println!("rejected {rejected}, loaded {loaded} (canonical {canonical})");
+    println!(
+        "rejected {rejected} ({inconsistent} by the consistency checks), loaded {loaded} (canonical {canonical})"
+    );
     assert_eq!(rejected + loaded, STATE_MUTATIONS);
     assert!(rejected >= STATE_MUTATIONS / 4, "only {rejected} rejected");
-    assert!(loaded >= STATE_MUTATIONS / 50, "only {loaded} loaded");
+    // Most byte edits that decode are caught by `state::validate` (before it, 125 of the
+    // 1,000 loaded); what still loads are edits of report numbers and in-range values.
+    assert!(
+        inconsistent >= STATE_MUTATIONS / 20,
+        "only {inconsistent} inconsistent"
+    );
+    assert!(loaded >= 1, "none loaded");
 }

@@ -425,14 +425,19 @@ fn crafted_states_are_errors_or_rerun_without_panics() {
         ),
     ];
     eprintln!("bases: {:.1} s", t.elapsed().as_secs_f64());
-    // `TSOLID_CRAFTED_SCALE=k` runs k times as many mutations (a longer campaign by hand).
-    let scale: usize = std::env::var("TSOLID_CRAFTED_SCALE")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(1);
+    // `TSOLID_CRAFTED_SCALE=k` runs k times as many mutations, `TSOLID_CRAFTED_SEED=s` other
+    // ones (longer campaigns by hand).
+    let env = |name: &str, default: u64| -> u64 {
+        std::env::var(name)
+            .ok()
+            .and_then(|s| s.parse().ok())
+            .unwrap_or(default)
+    };
+    let scale = env("TSOLID_CRAFTED_SCALE", 1) as usize;
+    let seed0 = 0x5eed_0000 + env("TSOLID_CRAFTED_SEED", 0) * 16;
     let mut figures = Figures::default();
     for (i, (base, n)) in bases.iter().enumerate() {
-        campaign(base, n * scale, 0x5eed_0000 + i as u64, &mut figures);
+        campaign(base, n * scale, seed0 + i as u64, &mut figures);
         eprintln!("{}: {:.1} s", base.name, t.elapsed().as_secs_f64());
     }
     let text = report(&figures);
@@ -741,4 +746,32 @@ fn world_with_nan_positions_or_dead_references_is_inconsistent() {
     let (r, field, _, message) = inconsistent(&e);
     assert_eq!((r, field), ("world", "PhysCoord"));
     assert!(message.contains("NaN"), "{message}");
+}
+
+#[test]
+fn placement_with_more_octree_elements_than_elements_is_inconsistent() {
+    // Was: "capacity overflow" in the first version of the placement check itself
+    // (n_octree = 2⁶⁴−1 reserved before it was compared with the element count).
+    let bytes = spline_state();
+    let engine = Engine::load_state(bytes).expect("loads");
+    let placement = &engine
+        .resources()
+        .tspline
+        .as_ref()
+        .expect("spline built")
+        .topology
+        .placement;
+    let elements = placement.elements().len();
+    let path =
+        format!("{RES}tspline.TSplineModel.topology.TSplineTopology.placement.Placement.n_octree");
+    let e = crafted_error(bytes, &path, ScalarKind::Unsigned(8), 0, u64::MAX);
+    assert_eq!(
+        inconsistent(&e),
+        (
+            "tspline",
+            "topology.placement",
+            0,
+            format!("18446744073709551615 octree elements of {elements}").as_str()
+        )
+    );
 }

@@ -220,6 +220,13 @@ impl Placement {
         if self.lmax > MAX_LMAX {
             return Err(format!("depth {} above {MAX_LMAX}", self.lmax));
         }
+        if self.n_octree > self.elements.len() {
+            return Err(format!(
+                "{} octree elements of {}",
+                self.n_octree,
+                self.elements.len()
+            ));
+        }
         let side = 1i64 << self.lmax;
         let mut leaves = Vec::with_capacity(self.n_octree);
         for (i, e) in self.elements.iter().take(self.n_octree).enumerate() {
@@ -241,13 +248,6 @@ impl Placement {
             }
             let level = self.lmax - (s as u64).trailing_zeros();
             leaves.push((level, e.lo.map(|x| (x / s) as u32)));
-        }
-        if self.n_octree > self.elements.len() {
-            return Err(format!(
-                "{} octree elements of {}",
-                self.n_octree,
-                self.elements.len()
-            ));
         }
         Placement::from_octree_leaves(self.lmax, &leaves, self.c_units).map_err(|e| e.to_string())
     }
