@@ -26,9 +26,13 @@
 //! that remain, and [`world`] reads the hecs world itself (hecs's own reader reserves memory
 //! for the stored entity count and entity indices before checking them). A config that
 //! decodes but fails [`Config::validate`] is [`StateError::Malformed`] in part `config`.
+//! Last, [`validate`] checks the decoded resources and the world against each other (a
+//! payload edited and resealed with a recomputed checksum decodes, but may name entities that
+//! do not exist or indices past an array): every inconsistency a later stage would trust is
+//! [`StateError::Inconsistent`], naming the resource, field, element and numbers.
 
 pub mod codec;
-mod validate;
+pub mod validate;
 pub mod world;
 
 use std::any::TypeId;

@@ -347,7 +347,13 @@ fn campaign(base: &Base, mutations: usize, seed: u64, figures: &mut Figures) {
                     }
                 }
                 if let (true, Err(e)) = (loaded, result) {
-                    let key = format!("exit {}: {}", e.exit_code(), short(&e.to_string()));
+                    let mut text = e.to_string();
+                    let mut source = std::error::Error::source(&e);
+                    while let Some(s) = source {
+                        text += &format!(": {s}");
+                        source = s.source();
+                    }
+                    let key = format!("exit {}: {}", e.exit_code(), short(&text));
                     figures.rerun_errors.entry(key).or_insert((0, what)).0 += 1;
                 }
             }
@@ -772,6 +778,60 @@ fn placement_with_more_octree_elements_than_elements_is_inconsistent() {
             "topology.placement",
             0,
             format!("18446744073709551615 octree elements of {elements}").as_str()
+        )
+    );
+}
+
+#[test]
+fn triangle_faces_that_are_not_the_curves_partition_are_inconsistent() {
+    // Was: map_patches "sparse cholesky factorisation of patch 2 (54 unknowns) failed:
+    // NonPositivePivot" (exit code 3, an internal error) after one triangle of the stored
+    // partition was moved to another cube face.
+    let bytes = seed("duck_full.tsolid");
+    let engine = Engine::load_state(bytes.as_slice()).expect("loads");
+    let faces = &engine
+        .resources()
+        .patches
+        .as_ref()
+        .expect("partitioned")
+        .layout
+        .triangle_face;
+    let t = 40;
+    let new = u64::from((faces[t] + 1) % 6);
+    for (resource, path) in [
+        (
+            "patches",
+            format!("{RES}patches.Patches.layout.PatchLayout.triangle_face"),
+        ),
+        (
+            "patch_map",
+            format!("{RES}patch_map.PatchMap.triangle_face"),
+        ),
+    ] {
+        let e = crafted_error(&bytes, &path, ScalarKind::Unsigned(1), t, new);
+        let (r, field, _, message) = inconsistent(&e);
+        assert_eq!((r, field), (resource, "triangle_face"));
+        assert!(
+            message.contains(&format!("on faces {new} and "))
+                || message.ends_with(&format!(" and {new}")),
+            "{message}"
+        );
+    }
+}
+
+#[test]
+fn patch_map_without_surface_map_is_inconsistent() {
+    // Was: subdivide_octree "no surface map: the SURFACE_MAP resource is empty" (exit code 3)
+    // after the stored surface-map kind was changed from "the patch map" to "absent".
+    let path = format!("{RES}surface_map");
+    let e = crafted_error(&seed("duck_full.tsolid"), &path, ScalarKind::Variant, 0, 0);
+    assert_eq!(
+        inconsistent(&e),
+        (
+            "surface_map",
+            "surface_map",
+            0,
+            "absent, but a patch map is stored (map_patches writes both)"
         )
     );
 }

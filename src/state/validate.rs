@@ -15,10 +15,13 @@
 //!   triangles in range forming a closed oriented manifold whose topology is the stored one,
 //!   parents and vertex origins on input triangles; their 12 curves: vertices in range, from
 //!   the edge's first corner to its second, consecutive vertices joined by a mesh edge;
-//! - `patches`: one cube face (< 6) per triangle, the curve masks recomputed;
+//! - `patches`: one cube face (< 6) per triangle forming the partition the curves cut (the
+//!   triangles of an edge of curve k on the two faces of cube edge k, of any other edge on one
+//!   face), the curve masks recomputed;
 //! - `patch_map`: cube positions finite in \[0,1\]³, curve parameters, the 6 face patches
 //!   (indices, uv, the point-location grid rebuilt and compared), the input triangles, and its
-//!   samples and fingerprint recomputed;
+//!   samples and fingerprint recomputed, its faces the partition of its curves; with a patch
+//!   map the surface map must be present (it is the patch map: `map_patches` writes both);
 //! - `octree_index`: the leaves tile the unit cube and are strongly balanced; the nodes,
 //!   faces and edges are those of the T-mesh built from the leaves; the entity lists are as
 //!   long as their keys, the entities are alive and carry those keys;
@@ -46,7 +49,7 @@ use crate::components::{
 use crate::io::RawMesh;
 use crate::mapping::locate::TriangleGrid;
 use crate::mapping::WorkingMesh;
-use crate::math::cube::EDGES;
+use crate::math::cube::{CubeFace, EDGES};
 use crate::mesh::{InputMesh, MeshTopology};
 use crate::octree::topology::Topology;
 use crate::octree::tree::Octree;
@@ -100,6 +103,7 @@ pub(super) fn check(res: &Resources, world: &World) -> Check {
             res.corners.as_ref().map(|c| c.vertices),
         )?;
         triangle_faces(r, &l.triangle_face, l.mesh.n_triangles())?;
+        partition(r, &l.triangle_face, &l.mesh, &l.curves)?;
         let mask = crate::mapping::patches::curve_masks(l.mesh.n_vertices(), &l.curves);
         if l.curve_mask != mask {
             let i = first_difference(&l.curve_mask, &mask);
@@ -119,6 +123,14 @@ pub(super) fn check(res: &Resources, world: &World) -> Check {
     }
     if let Some(map) = &res.patch_map {
         patch_map(map, input)?;
+        if res.surface_map.is_none() {
+            return Err(bad(
+                "surface_map",
+                "surface_map",
+                0,
+                "absent, but a patch map is stored (map_patches writes both)",
+            ));
+        }
     }
     if let Some(index) = &res.octree_index {
         octree_index(index, world)?;
@@ -476,6 +488,63 @@ fn triangle_faces(r: &'static str, faces: &[u8], n_triangles: usize) -> Check {
     Ok(())
 }
 
+/// The cube faces of the triangles are the partition the curves cut: the two triangles of
+/// an edge of curve k lie on the two cube faces of cube edge k, the two triangles of any
+/// other edge on one face. (Run after [`triangle_faces`] and [`curves`].)
+fn partition(r: &'static str, faces: &[u8], mesh: &WorkingMesh, curves: &[Vec<u32>]) -> Check {
+    let mut edge_curve: Vec<Option<usize>> = vec![None; mesh.topology.n_edges()];
+    for (k, curve) in curves.iter().enumerate() {
+        for w in curve.windows(2) {
+            if let Some(e) = mesh.topology.edge_between(w[0], w[1]) {
+                edge_curve[e as usize] = Some(k);
+            }
+        }
+    }
+    let mut cube_edge_faces = [[usize::MAX; 2]; 12];
+    for f in CubeFace::ALL {
+        for (e, _) in f.edges() {
+            let slot = &mut cube_edge_faces[usize::from(e)];
+            let i = usize::from(slot[0] != usize::MAX);
+            slot[i] = f.index();
+        }
+    }
+    for (e, (&[t0, t1], curve)) in mesh
+        .topology
+        .edge_triangles
+        .iter()
+        .zip(&edge_curve)
+        .enumerate()
+    {
+        let (f0, f1) = (
+            usize::from(faces[t0 as usize]),
+            usize::from(faces[t1 as usize]),
+        );
+        let ok = match curve {
+            Some(k) => {
+                let [a, b] = cube_edge_faces[*k];
+                (f0, f1) == (a, b) || (f0, f1) == (b, a)
+            }
+            None => f0 == f1,
+        };
+        if !ok {
+            let [a, b] = mesh.topology.edges[e];
+            let expected = match curve {
+                Some(k) => format!("on curve {k}, between faces {:?}", cube_edge_faces[*k]),
+                None => "on no curve, inside one face".to_string(),
+            };
+            return Err(bad(
+                r,
+                "triangle_face",
+                t0 as usize,
+                format!(
+                    "edge {a}–{b} ({expected}) has triangles {t0} and {t1} on faces {f0} and {f1}"
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
 fn patch_map(map: &PatchMap, input: &InputMesh) -> Check {
     let r = "patch_map";
     let mesh = &map.mesh;
@@ -490,6 +559,7 @@ fn patch_map(map: &PatchMap, input: &InputMesh) -> Check {
     corners(r, &map.corners, input.n_vertices())?;
     let curve_vertices: Vec<Vec<u32>> = map.curves.iter().map(|c| c.vertices.clone()).collect();
     curves(r, &curve_vertices, mesh, Some(map.corners))?;
+    partition(r, &map.triangle_face, mesh, &curve_vertices)?;
     for (k, c) in map.curves.iter().enumerate() {
         same_len(r, "curves.params", c.params.len(), c.vertices.len())?;
         let mut last = 0.0;
