@@ -835,3 +835,41 @@ fn patch_map_without_surface_map_is_inconsistent() {
         )
     );
 }
+
+#[test]
+fn working_vertices_off_their_origin_are_inconsistent() {
+    // Was: src/mapping/working.rs:109 "invariant: a working vertex lies in the closure of its
+    // triangles' parent" (partition_patches) after a vertex's origin triangle + k, and
+    // map_patches "sparse cholesky factorisation … NonPositivePivot" (exit code 3) after a
+    // working position → 1e300.
+    let bytes = seed("duck_full.tsolid");
+    let mesh = "cube_edge_paths.CubeEdgePaths.traced.TracedCurves.mesh.WorkingMesh";
+    let path = format!("{RES}{mesh}.origin.SurfacePoint.triangle");
+    let v = 20;
+    let old = value_at(&bytes, &path, U32, v);
+    let e = crafted_error(&bytes, &path, U32, v, old + 7);
+    let (r, field, index, message) = inconsistent(&e);
+    assert_eq!(
+        (r, field, index),
+        ("cube_edge_paths", "mesh.positions", v as u64)
+    );
+    assert!(
+        message.contains(&format!(
+            " from its origin on input triangle {} (tolerance ",
+            old + 7
+        )),
+        "{message}"
+    );
+    let path = format!("{RES}patches.Patches.layout.PatchLayout.mesh.WorkingMesh.positions.DVec3");
+    let e = crafted_error(
+        &bytes,
+        &path,
+        ScalarKind::F64,
+        3 * v + 1,
+        1e300f64.to_bits(),
+    );
+    let (r, field, index, message) = inconsistent(&e);
+    assert_eq!((r, field, index), ("patches", "mesh.positions", v as u64));
+    assert!(message.contains(", 1e300, "), "{message}");
+    assert!(message.contains(" is inf from its origin"), "{message}");
+}

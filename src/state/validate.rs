@@ -73,6 +73,11 @@ fn bad(
 
 type Check = Result<(), StateError>;
 
+/// A point in scientific notation (1e300 prints as `1e300`, not 301 digits).
+fn p3(p: DVec3) -> String {
+    format!("({:e}, {:e}, {:e})", p.x, p.y, p.z)
+}
+
 /// Every check of the module docs, in pipeline order.
 pub(super) fn check(res: &Resources, world: &World) -> Check {
     let input = &res.input_mesh;
@@ -163,7 +168,7 @@ fn finite(r: &'static str, field: &'static str, values: impl Iterator<Item = f64
 fn finite3(r: &'static str, field: &'static str, values: &[DVec3]) -> Check {
     for (i, p) in values.iter().enumerate() {
         if !p.is_finite() {
-            return Err(bad(r, field, i, format!("{p} is not finite")));
+            return Err(bad(r, field, i, format!("{} is not finite", p3(*p))));
         }
     }
     Ok(())
@@ -230,85 +235,76 @@ fn input_mesh(mesh: &InputMesh) -> Check {
     Ok(())
 }
 
-/// The stored topology against the one built from the triangles.
-fn topology(r: &'static str, stored: &MeshTopology, built: &MeshTopology) -> Check {
-    let fields: [(&'static str, &[u32], &[u32]); 5] = [
-        (
-            "topology.vertex_triangle_offsets",
-            &stored.vertex_triangle_offsets,
-            &built.vertex_triangle_offsets,
-        ),
-        (
-            "topology.vertex_triangles",
-            &stored.vertex_triangles,
-            &built.vertex_triangles,
-        ),
-        (
-            "topology.vertex_neighbor_offsets",
-            &stored.vertex_neighbor_offsets,
-            &built.vertex_neighbor_offsets,
-        ),
-        (
-            "topology.vertex_neighbors",
-            &stored.vertex_neighbors,
-            &built.vertex_neighbors,
-        ),
-        (
-            "topology.vertex_neighbor_edges",
-            &stored.vertex_neighbor_edges,
-            &built.vertex_neighbor_edges,
-        ),
-    ];
-    for (field, a, b) in fields {
-        if a != b {
-            let i = first_difference(a, b);
-            return Err(bad(
-                r,
-                field,
-                i,
-                format!(
-                    "{:?} where the triangles give {:?} ({} vs {} entries)",
-                    a.get(i),
-                    b.get(i),
-                    a.len(),
-                    b.len()
-                ),
-            ));
-        }
-    }
-    let pairs: [(&'static str, &[[u32; 2]], &[[u32; 2]]); 2] = [
-        ("topology.edges", &stored.edges, &built.edges),
-        (
-            "topology.edge_triangles",
-            &stored.edge_triangles,
-            &built.edge_triangles,
-        ),
-    ];
-    for (field, a, b) in pairs {
-        if a != b {
-            let i = first_difference(a, b);
-            return Err(bad(
-                r,
-                field,
-                i,
-                format!("{:?} where the triangles give {:?}", a.get(i), b.get(i)),
-            ));
-        }
-    }
-    if stored.triangle_edges != built.triangle_edges {
-        let i = first_difference(&stored.triangle_edges, &built.triangle_edges);
+/// `stored` against `built`: the first differing entry, or the lengths.
+fn same<T: PartialEq + std::fmt::Debug>(
+    r: &'static str,
+    field: &'static str,
+    stored: &[T],
+    built: &[T],
+) -> Check {
+    if stored != built {
+        let i = first_difference(stored, built);
         return Err(bad(
             r,
-            "topology.triangle_edges",
+            field,
             i,
             format!(
-                "{:?} where the triangles give {:?}",
-                stored.triangle_edges.get(i),
-                built.triangle_edges.get(i)
+                "{:?} where the triangles give {:?} ({} vs {} entries)",
+                stored.get(i),
+                built.get(i),
+                stored.len(),
+                built.len()
             ),
         ));
     }
     Ok(())
+}
+
+/// The stored topology against the one built from the triangles.
+fn topology(r: &'static str, stored: &MeshTopology, built: &MeshTopology) -> Check {
+    same(
+        r,
+        "topology.vertex_triangle_offsets",
+        &stored.vertex_triangle_offsets,
+        &built.vertex_triangle_offsets,
+    )?;
+    same(
+        r,
+        "topology.vertex_triangles",
+        &stored.vertex_triangles,
+        &built.vertex_triangles,
+    )?;
+    same(
+        r,
+        "topology.vertex_neighbor_offsets",
+        &stored.vertex_neighbor_offsets,
+        &built.vertex_neighbor_offsets,
+    )?;
+    same(
+        r,
+        "topology.vertex_neighbors",
+        &stored.vertex_neighbors,
+        &built.vertex_neighbors,
+    )?;
+    same(
+        r,
+        "topology.vertex_neighbor_edges",
+        &stored.vertex_neighbor_edges,
+        &built.vertex_neighbor_edges,
+    )?;
+    same(r, "topology.edges", &stored.edges, &built.edges)?;
+    same(
+        r,
+        "topology.edge_triangles",
+        &stored.edge_triangles,
+        &built.edge_triangles,
+    )?;
+    same(
+        r,
+        "topology.triangle_edges",
+        &stored.triangle_edges,
+        &built.triangle_edges,
+    )
 }
 
 fn corners(r: &'static str, vertices: &[u32; 8], n_vertices: usize) -> Check {
@@ -390,7 +386,7 @@ fn working_mesh(r: &'static str, mesh: &WorkingMesh, input: &InputMesh) -> Check
             r,
             "mesh.offset",
             0,
-            format!("{} is not finite", mesh.offset),
+            format!("{} is not finite", p3(mesh.offset)),
         ));
     }
     if mesh.n_input_vertices > n || mesh.n_input_vertices != input.n_vertices() {
@@ -412,6 +408,8 @@ fn working_mesh(r: &'static str, mesh: &WorkingMesh, input: &InputMesh) -> Check
         below(r, "mesh.parent", t, u64::from(p), input.n_triangles())?;
     }
     same_len(r, "mesh.origin", mesh.origin.len(), n)?;
+    // A working vertex is the point of the input surface its origin names (to rounding).
+    let tolerance = 1e-9 * (input.diagonal() + mesh.offset.length());
     for (v, o) in mesh.origin.iter().enumerate() {
         below(
             r,
@@ -427,6 +425,42 @@ fn working_mesh(r: &'static str, mesh: &WorkingMesh, input: &InputMesh) -> Check
                 v,
                 format!("barycentric {:?} is not finite", o.bary),
             ));
+        }
+        let tri = input.triangles[o.triangle as usize];
+        let on_surface: DVec3 = (0..3)
+            .map(|k| input.positions[tri[k] as usize] * o.bary[k])
+            .sum::<DVec3>()
+            - mesh.offset;
+        let off = (mesh.positions[v] - on_surface).length();
+        if !(off <= tolerance) {
+            return Err(bad(
+                r,
+                "mesh.positions",
+                v,
+                format!(
+                    "{} is {off:e} from its origin on input triangle {} (tolerance {tolerance:e})",
+                    p3(mesh.positions[v]),
+                    o.triangle
+                ),
+            ));
+        }
+    }
+    // Every vertex of a triangle lies in the closure of the triangle's parent (what
+    // `WorkingMesh::bary_in` relies on).
+    for (t, (tri, &p)) in mesh.triangles.iter().zip(&mesh.parent).enumerate() {
+        let parent = input.triangles[p as usize];
+        for &v in tri {
+            let o = mesh.origin[v as usize];
+            let src = input.triangles[o.triangle as usize];
+            let outside = (0..3).find(|&k| o.bary[k] != 0.0 && !parent.contains(&src[k]));
+            if let Some(k) = outside {
+                return Err(bad(
+                    r,
+                    "mesh.origin",
+                    v as usize,
+                    format!("vertex {v} of triangle {t} depends on input vertex {} (origin triangle {}), which is not a corner of the parent {p} {parent:?}", src[k], o.triangle),
+                ));
+            }
         }
     }
     Ok(())
@@ -553,7 +587,12 @@ fn patch_map(map: &PatchMap, input: &InputMesh) -> Check {
     same_len(r, "cube", map.cube.len(), mesh.n_vertices())?;
     for (v, p) in map.cube.iter().enumerate() {
         if !(p.is_finite() && p.cmpge(DVec3::ZERO).all() && p.cmple(DVec3::ONE).all()) {
-            return Err(bad(r, "cube", v, format!("{p} is not in the unit cube")));
+            return Err(bad(
+                r,
+                "cube",
+                v,
+                format!("{} is not in the unit cube", p3(*p)),
+            ));
         }
     }
     corners(r, &map.corners, input.n_vertices())?;
@@ -619,7 +658,7 @@ fn patch_map(map: &PatchMap, input: &InputMesh) -> Check {
                     r,
                     "faces.solution.uv",
                     f,
-                    format!("{uv} is not in the unit square"),
+                    format!("({:e}, {:e}) is not in the unit square", uv.x, uv.y),
                 ));
             }
         }
@@ -935,7 +974,7 @@ fn quality_mesh(qm: &QualityMesh, world: &World) -> Check {
                 r,
                 "charts",
                 i,
-                format!("u0 {}, h {}, axes {:?}", c.u0, c.h, c.axes),
+                format!("u0 {}, h {}, axes {:?}", p3(c.u0), c.h, c.axes),
             ));
         }
     }
@@ -1106,7 +1145,7 @@ fn world_refs(world: &World) -> Check {
                     "world",
                     field,
                     e.id() as usize,
-                    format!("entity {}: {p} is not finite", e.id()),
+                    format!("entity {}: {} is not finite", e.id(), p3(p)),
                 ));
             }
         }
