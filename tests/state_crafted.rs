@@ -451,12 +451,6 @@ fn crafted_states_are_errors_or_rerun_without_panics() {
     assert!(figures.panics.is_empty(), "{text}");
 }
 
-/// An engine error that names the file as the culprit.
-fn _is_bad_file(e: &Error) -> bool {
-    matches!(e, Error::State(s) if s.is_bad_file())
-        && matches!(e, Error::State(StateError::Malformed { .. }))
-}
-
 // ---------------------------------------------------------------------------------------
 // Regression tests: one per panic class the campaign found before `state::validate` (the
 // mutation that triggered it, then the named error it gives now).

@@ -432,7 +432,7 @@ fn working_mesh(r: &'static str, mesh: &WorkingMesh, input: &InputMesh) -> Check
             .sum::<DVec3>()
             - mesh.offset;
         let off = (mesh.positions[v] - on_surface).length();
-        if !(off <= tolerance) {
+        if off.is_nan() || off > tolerance {
             return Err(bad(
                 r,
                 "mesh.positions",
