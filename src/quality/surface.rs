@@ -6,10 +6,15 @@
 //! 2 (cube face), 1 (cube edge: the seam) or 0 (cube corner: A'..H') free parameter axes.
 //! A move `from → to` is pulled back to parameters by Gauss–Newton from `u0` with
 //! J = ∂S/∂u (finite differences of the map at the current iterate), the free parameters are
-//! clamped to
-//! [0, 1], and the result is `S(u)` — a point exactly on the surface map, on the node's own
-//! cube face (or seam). The pull-back is stateless, so trial moves that the kernels reject
-//! leave nothing behind, and the result is deterministic.
+//! clamped to `[m·u0, 1 − m·(1 − u0)]` (`m` = [`SEAM_MARGIN`]), and the result is `S(u)` — a
+//! point exactly on the surface map, on the node's own cube face (or seam). The pull-back is
+//! stateless, so trial moves that the kernels reject leave nothing behind, and the result is
+//! deterministic.
+//!
+//! The margin: with the plain clamp to \[0, 1\] a face node could be pushed onto its face's
+//! seam, and its pillow hex's surface quad then had three nodes on the seam and a straight
+//! angle (bunny_4833: the node one element from the seam at parameter 0.000000, the worst
+//! scaled Jacobian of the whole mesh 6e-15 at that corner).
 
 use glam::{DMat3, DVec3};
 
@@ -49,6 +54,16 @@ pub struct SurfaceConstraint<'a> {
 
 /// Gauss–Newton steps of the pull-back.
 const PULL_BACK_STEPS: usize = 4;
+
+/// A free parameter stays at least this fraction of its home distance away from either end
+/// of \[0, 1\] (the seams of a cube face, the corners of a seam).
+pub const SEAM_MARGIN: f64 = 0.25;
+
+/// The interval a node's free parameter `axis` may take (see [`SEAM_MARGIN`]).
+fn bounds(c: &NodeChart, axis: usize) -> (f64, f64) {
+    let u0 = c.u0[axis].clamp(0.0, 1.0);
+    (SEAM_MARGIN * u0, 1.0 - SEAM_MARGIN * (1.0 - u0))
+}
 
 impl<'a> SurfaceConstraint<'a> {
     /// The constraint of `charts` (one per node) on `map`.
@@ -107,7 +122,8 @@ impl<'a> SurfaceConstraint<'a> {
             };
             for (k, d) in delta.iter().enumerate().take(n) {
                 let axis = c.axes[k];
-                u[axis] = (u[axis] + d).clamp(0.0, 1.0);
+                let (lo, hi) = bounds(c, axis);
+                u[axis] = (u[axis] + d).clamp(lo, hi);
             }
             p = self.map.surface_point(u);
         }
@@ -164,9 +180,61 @@ impl NodeConstraint for SurfaceConstraint<'_> {
         }
         let mut u = c.u0;
         for (k, &tk) in t.iter().enumerate().take(n) {
-            u[c.axes[k]] = tk.clamp(0.0, 1.0);
+            let (lo, hi) = bounds(c, c.axes[k]);
+            u[c.axes[k]] = tk.clamp(lo, hi);
         }
         let p = self.map.surface_point(u);
         p.is_finite().then(|| (p, self.tangents_at(c, u)))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::resources::{RadialMap, RadialShape};
+
+    fn sphere() -> RadialMap {
+        RadialMap::new(DVec3::ZERO, RadialShape::Ellipsoid { radii: DVec3::ONE }, 8)
+    }
+
+    /// A face node pulled towards (and past) its seam stops at the margin; a seam node
+    /// pulled past a cube corner likewise; a target inside the margin is reached exactly.
+    #[test]
+    fn boundary_nodes_keep_the_seam_margin() {
+        let map = sphere();
+        let charts = [
+            NodeChart {
+                motion: NodeMotion::Surface,
+                u0: DVec3::new(0.5, 0.125, 1.0),
+                axes: [0, 1],
+                h: 0.01,
+            },
+            NodeChart {
+                motion: NodeMotion::Curve,
+                u0: DVec3::new(0.75, 0.0, 1.0),
+                axes: [0, 1],
+                h: 0.01,
+            },
+        ];
+        let c = SurfaceConstraint::new(&map, &charts);
+        // Past the seam y = 0 of the face z = 1: onto the neighbouring face y = 0.
+        let beyond = map.surface_point(DVec3::new(0.5, 0.0, 0.8));
+        let (u, p) = c.pull_back(0, beyond).unwrap_or_default();
+        assert!((u.y - SEAM_MARGIN * 0.125).abs() < 1e-15, "{u:?}");
+        assert!((p - map.surface_point(u)).length() < 1e-15);
+        // The seam node past the corner x = 1.
+        let beyond = map.surface_point(DVec3::new(1.0, 0.2, 1.0));
+        let (u, _) = c.pull_back(1, beyond).unwrap_or_default();
+        assert!((u.x - (1.0 - SEAM_MARGIN * 0.25)).abs() < 1e-15, "{u:?}");
+        // Inside the margin the pull-back finds the point.
+        let target = DVec3::new(0.4, 0.1, 1.0);
+        let (u, _) = c
+            .pull_back(0, map.surface_point(target))
+            .unwrap_or_default();
+        assert!((u - target).length() < 1e-9, "{u:?}");
+        // eval_param clamps the same way.
+        let (p, _) = c.eval_param(0, [0.5, -1.0]).unwrap_or_default();
+        let expect = map.surface_point(DVec3::new(0.5, SEAM_MARGIN * 0.125, 1.0));
+        assert!((p - expect).length() < 1e-15);
     }
 }
