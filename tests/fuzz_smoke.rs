@@ -7,6 +7,7 @@
 //! state oracle the same way: as they are and resealed, then seeded byte-level mutations.
 //! Runs in a few seconds; the real fuzzing is `fuzz/run_all.sh` (see FUZZING.md).
 
+mod common;
 #[path = "regressions/oracle.rs"]
 mod oracle;
 #[path = "regressions/state_oracle.rs"]
@@ -14,6 +15,7 @@ mod state_oracle;
 
 use std::path::{Path, PathBuf};
 
+use common::Rng;
 use oracle::Outcome;
 
 /// Mutations per seed.
@@ -41,22 +43,6 @@ const TOKENS: [&str; 14] = [
     "3.4e38",
     "99999999999",
 ];
-
-/// xorshift64*: deterministic, no dependency.
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        self.0.wrapping_mul(0x2545_f491_4f6c_dd1d)
-    }
-
-    fn below(&mut self, n: usize) -> usize {
-        (self.next() % n.max(1) as u64) as usize
-    }
-}
 
 fn mutate(seed: &[u8], rng: &mut Rng) -> Vec<u8> {
     let mut bytes = seed.to_vec();

@@ -21,26 +21,11 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Mutex, Once, OnceLock};
 use std::time::Instant;
 
+use common::Rng;
 use tsolid::report::InputInfo;
 use tsolid::state::codec::{Scalar, ScalarKind};
 use tsolid::state::{self, HEADER_LEN};
 use tsolid::{Config, Engine, Error, MeshReport, StageId, StateError};
-
-/// xorshift64*: deterministic, no dependency.
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        self.0.wrapping_mul(0x2545_f491_4f6c_dd1d)
-    }
-
-    fn below(&mut self, n: usize) -> usize {
-        (self.next() % n.max(1) as u64) as usize
-    }
-}
 
 /// A state to mutate: its header, payload and the numbers in the payload grouped by path.
 struct Base {

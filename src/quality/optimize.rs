@@ -85,13 +85,13 @@ pub struct OptimizeConfig {
     /// default); from the pillowed positions with the other mode. The better result is
     /// kept (fewer inverted elements, then the higher worst value). Default 3 (all): where
     /// the untangler ends depends on where it starts and on which nodes move, and no one
-    /// start wins on every mesh (fish_2674 2 → 0 inverted from the pillowed positions,
-    /// cow_3661 18 → 0 from the pillowed positions with fixed copies; README "Status").
+    /// start wins on every mesh (inverted elements after the attempts: hand 4, 0; homer 2,
+    /// 125, 0; fish_2674 5, 2, 44, 0; README "Status").
     /// Range 0..=3.
     pub retries: u32,
     /// No retry when the first attempt leaves more than this fraction of the elements
     /// inverted (a retry costs a whole attempt, and on meshes that far from untangled none
-    /// reached zero: armadillo 11 %, sword 3.8 %). Default 0.01. Range [0, 1].
+    /// reached zero: armadillo 8.1 %, sword 2.7 %). Default 0.01. Range [0, 1].
     pub retry_max_fraction: f64,
 }
 

@@ -56,8 +56,12 @@ pub struct SurfaceConstraint<'a> {
 const PULL_BACK_STEPS: usize = 4;
 
 /// A free parameter stays at least this fraction of its home distance away from either end
-/// of \[0, 1\] (the seams of a cube face, the corners of a seam).
-pub const SEAM_MARGIN: f64 = 0.25;
+/// of \[0, 1\] (the seams of a cube face, the corners of a seam). 0.5: a node one element
+/// from its seam keeps half an element. Measured on the 19 test meshes (README "Status"):
+/// with 0.25, 5 meshes kept inverted elements (cheburashka 1, fish_blub_lowres 1, homer 2,
+/// sword 251, armadillo 1,892); with 0.5, cheburashka, fish_blub_lowres and homer end with
+/// none.
+pub const SEAM_MARGIN: f64 = 0.5;
 
 /// The interval a node's free parameter `axis` may take (see [`SEAM_MARGIN`]).
 fn bounds(c: &NodeChart, axis: usize) -> (f64, f64) {
