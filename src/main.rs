@@ -314,36 +314,13 @@ fn finish(engine: &Engine, out: &Outputs<'_>) -> anyhow::Result<()> {
     });
     let report = report::build(engine, &info);
     let text = serde_json::to_string_pretty(&report).context("cannot serialise the report")?;
-    let mut outputs: Vec<(PathBuf, Vec<u8>)> = Vec::new();
-    if let Some(map) = &engine.resources().patch_map {
-        outputs.push((
-            out.dir.join("patches.vtu"),
-            tsolid::mapping::output::patches_vtu(map).into_bytes(),
-        ));
-        outputs.push((
-            out.dir.join("cube_map.obj"),
-            tsolid::mapping::output::cube_map_obj(map).into_bytes(),
-        ));
-    }
-    let pillowed = engine
-        .resources()
-        .quality_mesh
-        .as_ref()
-        .and_then(|qm| tsolid::io::tmesh::pillowed_tmesh_grid(engine.world(), qm));
-    if let Some(grid) = pillowed {
-        outputs.push((out.dir.join("tmesh.vtu"), grid.to_xml().into_bytes()));
-    } else if engine.resources().octree_index.is_some() {
-        let grid = tsolid::io::tmesh::tmesh_grid(engine.world());
-        outputs.push((out.dir.join("tmesh.vtu"), grid.to_xml().into_bytes()));
-    }
-    let mut skipped: Vec<String> = Vec::new();
-    if let Some(spline) = tsolid::io::spline_outputs(engine)? {
-        match spline.bezier_vtu {
-            Ok(vtu) => outputs.push((out.dir.join("bezier.vtu"), vtu.into_bytes())),
-            Err(why) => skipped.push(format!("bezier.vtu not written: {why}")),
-        }
-        outputs.push((out.dir.join("tspline.iga"), spline.iga.into_bytes()));
-    }
+    let rendered = tsolid::io::run_outputs(engine)?;
+    let skipped = rendered.skipped;
+    let mut outputs: Vec<(PathBuf, Vec<u8>)> = rendered
+        .files
+        .into_iter()
+        .map(|(name, bytes)| (out.dir.join(name), bytes))
+        .collect();
     outputs.push((out.dir.join("report.json"), text.into_bytes()));
     if let Some(path) = out.save_state {
         let mut bytes = Vec::new();

@@ -191,23 +191,7 @@ fn rerun(engine: &mut Engine, from: Option<StageId>, to: Option<StageId>) -> Res
     });
     let report = tsolid::report::build(engine, &info);
     let _ = serde_json::to_string_pretty(&report);
-    if let Some(map) = &engine.resources().patch_map {
-        let _ = tsolid::mapping::output::patches_vtu(map);
-        let _ = tsolid::mapping::output::cube_map_obj(map);
-    }
-    let pillowed = engine
-        .resources()
-        .quality_mesh
-        .as_ref()
-        .and_then(|qm| tsolid::io::tmesh::pillowed_tmesh_grid(engine.world(), qm));
-    if let Some(grid) = pillowed {
-        let _ = grid.to_xml();
-    } else if engine.resources().octree_index.is_some() {
-        let _ = tsolid::io::tmesh::tmesh_grid(engine.world()).to_xml();
-    }
-    if let Some(spline) = tsolid::io::spline_outputs(engine)? {
-        let _ = spline.bezier_vtu;
-    }
+    tsolid::io::run_outputs(engine)?;
     let mut bytes = Vec::new();
     engine.save_state(&mut bytes)?;
     Ok(())

@@ -380,3 +380,49 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     }
     result
 }
+
+/// The model files of a run, in writing order, by file name (`tsolid build` and `tsolid rerun`
+/// add `report.json` and the state file): `patches.vtu` and `cube_map.obj` once the map
+/// exists, `tmesh.vtu` (pillowed once the quality mesh exists, else the octree T-mesh), and
+/// `bezier.vtu` and `tspline.iga` once the spline is extracted.
+#[derive(Debug, Default)]
+pub struct RunOutputs {
+    /// File name and bytes.
+    pub files: Vec<(&'static str, Vec<u8>)>,
+    /// Files that cannot be written for this model, and why.
+    pub skipped: Vec<String>,
+}
+
+/// Renders [`RunOutputs`] from what `engine` has computed.
+pub fn run_outputs(engine: &crate::Engine) -> Result<RunOutputs, crate::Error> {
+    let mut out = RunOutputs::default();
+    let res = engine.resources();
+    if let Some(map) = &res.patch_map {
+        out.files.push((
+            "patches.vtu",
+            crate::mapping::output::patches_vtu(map).into_bytes(),
+        ));
+        out.files.push((
+            "cube_map.obj",
+            crate::mapping::output::cube_map_obj(map).into_bytes(),
+        ));
+    }
+    let pillowed = res
+        .quality_mesh
+        .as_ref()
+        .and_then(|qm| tmesh::pillowed_tmesh_grid(engine.world(), qm));
+    if let Some(grid) = pillowed {
+        out.files.push(("tmesh.vtu", grid.to_xml().into_bytes()));
+    } else if res.octree_index.is_some() {
+        let grid = tmesh::tmesh_grid(engine.world());
+        out.files.push(("tmesh.vtu", grid.to_xml().into_bytes()));
+    }
+    if let Some(spline) = spline_outputs(engine)? {
+        match spline.bezier_vtu {
+            Ok(vtu) => out.files.push(("bezier.vtu", vtu.into_bytes())),
+            Err(why) => out.skipped.push(format!("bezier.vtu not written: {why}")),
+        }
+        out.files.push(("tspline.iga", spline.iga.into_bytes()));
+    }
+    Ok(out)
+}
