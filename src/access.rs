@@ -56,7 +56,7 @@ bitflags! {
         /// // => extract_bezier, outputs
         const TSPLINE = 1 << 15;
         /// Bézier element entities (`BezierCell`, `BezierOperator`, `BezierGeometry`) and
-        /// resource `extraction_stats`. // => certify_jacobians, outputs
+        /// resources `extraction_stats`, `spline_fit`. // => certify_jacobians, outputs
         const BEZIER = 1 << 16;
         /// Component `BezierQuality` and resource `bezier_report`. // => outputs, report
         const JACOBIANS = 1 << 17;
@@ -320,6 +320,7 @@ pub fn fingerprint(world: &World, res: &Resources, bit: Data) -> u64 {
             fingerprint_component::<c::BezierCell>(world, &mut h);
             fingerprint_component::<c::BezierOperator>(world, &mut h);
             fingerprint_component::<c::BezierGeometry>(world, &mut h);
+            res.spline_fit.fingerprint(&mut h);
         }
         b if b == Data::JACOBIANS => {
             fingerprint_component::<c::BezierQuality>(world, &mut h);

@@ -77,12 +77,78 @@ pub struct SplineConfig {
     /// `false` the three stages run, record a `spline_disabled` diagnostic and clear their
     /// data.
     pub enabled: bool,
+    /// Sweeps of the control-point optimisation after extraction
+    /// ([`crate::bezier::optimize`]): interior control points move, each by an exact per-node
+    /// LP, to raise the worst Gauss-point scaled Jacobian of the Bézier elements in their
+    /// support, without lowering the control net's own worst below the T-mesh's. Default 50;
+    /// 0 = the control points are the T-mesh nodes as they are (the paper). Range 0–10,000.
+    pub optimize_sweeps: u32,
+    /// Bézier elements whose worst sample scaled Jacobian is below this are worked on.
+    /// Default 0.2 (the goal of issue #7). Range [0, 1].
+    pub optimize_target: f64,
+    /// Initial trust-box half-width of a move, as a fraction of the node's shortest
+    /// control-net edge. Default 0.25. Range (0, 1].
+    pub optimize_trust_box: f64,
+    /// A move may lower a virtual-hex corner scaled Jacobian of the control net (the T-mesh
+    /// with the moved control points) only down to the smaller of its value before and this.
+    /// Default 0: the control net stays untangled (measured on duck_319: a floor at the
+    /// T-mesh's worst, 0.506, blocked 90 % of the moves). Range [0, 1].
+    pub optimize_net_floor: f64,
 }
 
 impl SplineConfig {
     /// Defaults (see the field docs).
     pub fn paper_defaults() -> Self {
-        SplineConfig { enabled: false }
+        SplineConfig {
+            enabled: false,
+            optimize_sweeps: 50,
+            optimize_target: 0.2,
+            optimize_trust_box: 0.25,
+            optimize_net_floor: 0.0,
+        }
+    }
+
+    /// The optimiser's parameters.
+    pub fn fit(&self) -> crate::bezier::optimize::FitConfig {
+        crate::bezier::optimize::FitConfig {
+            max_sweeps: self.optimize_sweeps,
+            target: self.optimize_target,
+            trust_box: self.optimize_trust_box,
+            max_shrinks: 4,
+            min_gain: 1e-9,
+        }
+    }
+
+    fn validate(&self) -> Result<(), ConfigError> {
+        check_range(
+            "spline.optimize_sweeps",
+            f64::from(self.optimize_sweeps),
+            0.0,
+            10_000.0,
+            "an integer in [0, 10000]",
+        )?;
+        check_range(
+            "spline.optimize_target",
+            self.optimize_target,
+            0.0,
+            1.0,
+            "a scaled Jacobian in [0, 1]",
+        )?;
+        check_range(
+            "spline.optimize_net_floor",
+            self.optimize_net_floor,
+            0.0,
+            1.0,
+            "a scaled Jacobian in [0, 1]",
+        )?;
+        if !(self.optimize_trust_box > 0.0 && self.optimize_trust_box <= 1.0) {
+            return Err(ConfigError::OutOfRange {
+                parameter: "spline.optimize_trust_box",
+                value: self.optimize_trust_box,
+                expected: "a fraction in (0, 1]",
+            });
+        }
+        Ok(())
     }
 }
 
@@ -142,6 +208,7 @@ impl Config {
         self.smooth.validate().map_err(quality_config)?;
         self.untangle.validate().map_err(quality_config)?;
         self.optimize.validate().map_err(quality_config)?;
+        self.spline.validate()?;
         self.jacobians.validate()
     }
 

@@ -70,10 +70,14 @@ pub fn build(engine: &Engine, input: &InputInfo) -> Value {
         );
     }
     if let Some(bezier) = &res.bezier_report {
-        root.insert(
-            "bezier".into(),
-            serde_json::to_value(bezier).unwrap_or(Value::Null),
-        );
+        let mut value = serde_json::to_value(bezier).unwrap_or(Value::Null);
+        if let (Some(fit), Some(map)) = (&res.spline_fit, value.as_object_mut()) {
+            map.insert(
+                "optimize".into(),
+                serde_json::to_value(fit.report).unwrap_or(Value::Null),
+            );
+        }
+        root.insert("bezier".into(), value);
     }
     if let Some(quality) = &res.quality_report {
         root.insert(

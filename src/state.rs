@@ -53,7 +53,7 @@ use crate::profile::Profile;
 use crate::progress::NoProgress;
 use crate::quality::SmoothReport;
 use crate::report::InputInfo;
-use crate::resources::{BezierReport, QualityMesh, QualityStats, TSplineModel};
+use crate::resources::{BezierReport, QualityMesh, QualityStats, SplineFit, TSplineModel};
 use crate::resources::{
     Corners, CubeEdgePaths, CubeSurfaceMap, OctreeIndex, OctreeReport, PatchMap, Patches,
     Resources, SurfaceStats,
@@ -65,7 +65,7 @@ use codec::CodecError;
 /// The first 8 bytes of every state file.
 pub const MAGIC: [u8; 8] = *b"TSOLIDST";
 /// The payload layout version this build reads and writes.
-pub const FORMAT_VERSION: u32 = 5;
+pub const FORMAT_VERSION: u32 = 6;
 /// Header size in bytes.
 pub const HEADER_LEN: usize = 40;
 
@@ -303,6 +303,7 @@ struct ResourcesRef<'a> {
     quality_report: &'a Option<QualityStats>,
     tspline: &'a Option<TSplineModel>,
     extraction_stats: &'a Option<ExtractionStats>,
+    spline_fit: &'a Option<SplineFit>,
     bezier_report: &'a Option<BezierReport>,
 }
 
@@ -323,6 +324,7 @@ struct ResourcesOwned {
     quality_report: Option<QualityStats>,
     tspline: Option<TSplineModel>,
     extraction_stats: Option<ExtractionStats>,
+    spline_fit: Option<SplineFit>,
     bezier_report: Option<BezierReport>,
 }
 
@@ -342,6 +344,7 @@ fn resources_ref(res: &Resources) -> Result<ResourcesRef<'_>, StateError> {
         quality_report,
         tspline,
         extraction_stats,
+        spline_fit,
         bezier_report,
     } = res;
     let surface_map = match (surface_map, patch_map) {
@@ -372,6 +375,7 @@ fn resources_ref(res: &Resources) -> Result<ResourcesRef<'_>, StateError> {
         quality_report,
         tspline,
         extraction_stats,
+        spline_fit,
         bezier_report,
     })
 }
@@ -399,6 +403,7 @@ fn resources_from(owned: ResourcesOwned) -> Result<Resources, StateError> {
         quality_report,
         tspline,
         extraction_stats,
+        spline_fit,
         bezier_report,
     } = owned;
     if let Some(qm) = quality_mesh.as_mut() {
@@ -435,6 +440,7 @@ fn resources_from(owned: ResourcesOwned) -> Result<Resources, StateError> {
         quality_report,
         tspline,
         extraction_stats,
+        spline_fit,
         bezier_report,
     })
 }

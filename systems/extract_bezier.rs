@@ -1,30 +1,45 @@
 //! Gap-free Bézier extraction (paper §4.2, Eq. 7–9; theory note §3.3, §5).
 //!
-//! Reads: `TSPLINE`, `CONTROL_POINTS`. Writes: `BEZIER` (one entity per Bézier element with
-//! `BezierCell`, `BezierOperator`, `BezierGeometry`; resource `extraction_stats`). Per T-mesh
+//! Reads: `TSPLINE`, `CONTROL_POINTS`, `PILLOW`, config `spline`. Writes: `BEZIER` (one entity
+//! per Bézier element with `BezierCell`, `BezierOperator`, `BezierGeometry`; resources
+//! `extraction_stats`, `spline_fit`). Per T-mesh
 //! element and Bézier box: one operator row per active function from its local knot vectors
 //! (1-D knot-insertion rows, tensor product, ξ fastest), then the "measure, then reconcile"
 //! step at the irregular zone (theory §3.3: conflicting Bézier slots get one averaged column,
 //! in homogeneous form), so the basis is exactly C0 there and unchanged (C2) elsewhere; then
-//! w^b = Σ w_i M[i,·] and w^b P^b = Σ w_i M[i,·] C_i with control points = the optimised
-//! T-mesh nodes and weights 1. A re-run replaces the previous Bézier entities.
+//! w^b = Σ w_i M[i,·] and w^b P^b = Σ w_i M[i,·] C_i with weights 1 and control points = the
+//! optimised T-mesh nodes, after the control-point optimisation ([`crate::bezier::optimize`],
+//! `spline.optimize_sweeps` > 0) has moved interior ones to raise the worst sample scaled
+//! Jacobian of the Bézier elements (boundary copies stay). A re-run replaces the previous
+//! Bézier entities.
 //! Cost: O(Bézier elements · IEN · 64), parallel per element. Progress: ticks per zone element
 //! in every zone round, per T-mesh element (Step A) and per Bézier element (rational form).
 
+use glam::DVec3;
 use hecs::Entity;
 
 use crate::access::Data;
+use crate::bezier::optimize::{
+    optimize_control_points, ControlNet, FitConfig, FitReport, SplineCell,
+};
+use crate::bezier::RationalBezier;
 use crate::components::{BezierCell, BezierGeometry, BezierOperator};
 use crate::config::Config;
 use crate::error::StageError;
+use crate::par;
+use crate::quality::NodeMotion;
+use crate::resources::{QualityMesh, SplineFit, TSplineModel};
 use crate::stage::{Ctx, StageDesc, StageId, StageKind, StageReport};
 use crate::tspline::extract_with_progress;
+use crate::tspline::{Extraction, TSplineError};
 
 /// Descriptor.
 pub const DESC: StageDesc = StageDesc {
     id: StageId::ExtractBezier,
     kind: StageKind::Structural,
-    reads: Data::TSPLINE.union(Data::CONTROL_POINTS),
+    reads: Data::TSPLINE
+        .union(Data::CONTROL_POINTS)
+        .union(Data::PILLOW),
     // A re-run replaces the Bézier entities, so it also clears their `BezierQuality`.
     writes: Data::BEZIER.union(Data::JACOBIANS),
     summary: "gap-free Bézier extraction: operators, rational Bézier points and weights",
@@ -62,6 +77,7 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
     }
     if !ctx.config.spline.enabled {
         ctx.res.extraction_stats = None;
+        ctx.res.spline_fit = None;
         ctx.res.bezier_report = None;
         return Ok(super::spline_disabled());
     }
@@ -79,7 +95,33 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
         .control_points(world, qm)
         .ok_or(StageError::missing("control point"))?;
     let weights = vec![1.0; control.len()];
-    let extraction = extract_with_progress(&model.topology, &control, &weights, ctx.progress)?;
+    let mut extraction = extract_with_progress(&model.topology, &control, &weights, ctx.progress)?;
+    let mut control = control;
+    let fit = ctx.config.spline.fit();
+    let report = optimize(
+        model,
+        qm,
+        &extraction,
+        &mut control,
+        &weights,
+        ctx.config.spline.optimize_net_floor,
+        ctx.res.input_mesh.diagonal(),
+        &fit,
+    );
+    if report.moves > 0 {
+        // The rational Bézier form of the moved control points (the operators are unchanged).
+        let geometry = par::map(&extraction.elements, |b| {
+            let rows: Vec<DVec3> = b.functions.iter().map(|&f| control[f as usize]).collect();
+            RationalBezier::from_extraction(&b.operator, &vec![1.0; rows.len()], &rows)
+        });
+        for (i, (b, g)) in extraction.elements.iter_mut().zip(geometry).enumerate() {
+            b.bezier = g.map_err(|source| TSplineError::Bezier {
+                bezier: i,
+                element: b.element as usize,
+                source,
+            })?;
+        }
+    }
     let n = extraction.elements.len();
     world.spawn_batch(extraction.elements.into_iter().enumerate().map(|(i, b)| {
         (
@@ -99,9 +141,87 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
         )
     }));
     ctx.res.extraction_stats = Some(extraction.stats);
+    ctx.res.spline_fit = Some(SplineFit { control, report });
     ctx.res.bezier_report = None;
     Ok(StageReport {
         n_items: n as u64,
         diagnostics: Vec::new(),
     })
+}
+
+/// The control-point optimisation ([`crate::bezier::optimize`]) over the extracted elements:
+/// the free (interior) T-mesh nodes move, the boundary copies stay; each trust box is relative
+/// to the node's shortest control-net edge; the guard keeps every control-net corner at or
+/// above the smaller of its value and `net_floor`.
+#[allow(clippy::too_many_arguments)]
+fn optimize(
+    model: &TSplineModel,
+    qm: &QualityMesh,
+    extraction: &Extraction,
+    control: &mut [DVec3],
+    weights: &[f64],
+    net_floor: f64,
+    diagonal: f64,
+    fit: &FitConfig,
+) -> FitReport {
+    let movable: Vec<bool> = model
+        .control_index
+        .iter()
+        .map(|&i| {
+            qm.charts
+                .get(i as usize)
+                .is_some_and(|c| c.motion == NodeMotion::Free)
+        })
+        .collect();
+    // Shortest control-net edge per node (T-mesh position index).
+    let mut net_pos = vec![DVec3::ZERO; qm.nodes.len()];
+    for (a, &i) in model.control_index.iter().enumerate() {
+        if let Some(p) = net_pos.get_mut(i as usize) {
+            *p = control[a];
+        }
+    }
+    let mut shortest = vec![f64::INFINITY; qm.nodes.len()];
+    for hex in &qm.hexes {
+        for [a, b] in crate::math::hex::EDGES {
+            let (a, b) = (hex[a as usize] as usize, hex[b as usize] as usize);
+            let l = (net_pos[a] - net_pos[b]).length();
+            shortest[a] = shortest[a].min(l);
+            shortest[b] = shortest[b].min(l);
+        }
+    }
+    let step: Vec<f64> = model
+        .control_index
+        .iter()
+        .map(|&i| {
+            let l = shortest.get(i as usize).copied().unwrap_or(0.0);
+            if l.is_finite() {
+                l
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    let cells: Vec<SplineCell<'_>> = extraction
+        .elements
+        .iter()
+        .map(|b| SplineCell {
+            functions: &b.functions,
+            operator: &b.operator,
+        })
+        .collect();
+    let net = ControlNet {
+        topology: &qm.topology,
+        net_index: &model.control_index,
+        floor: net_floor,
+    };
+    optimize_control_points(
+        &cells,
+        weights,
+        control,
+        &movable,
+        &step,
+        Some(net),
+        diagonal,
+        fit,
+    )
 }

@@ -476,7 +476,7 @@ fn truncation_at_every_offset_is_truncated() {
 
 /// A payload cut short and resealed (length and checksum rewritten) fails in the decoder:
 /// `Malformed`, in a part that never moves backwards as the cut moves on, at an offset not
-/// past the cut. Every cut in the first 512 bytes (config, revisions, diagnostics, input
+/// past the cut. Every cut in the first 768 bytes (config, revisions, diagnostics, input
 /// info), then every 97th, then every cut in the world.
 #[test]
 fn resealed_truncations_are_malformed_in_order() {
@@ -490,8 +490,8 @@ fn resealed_truncations_are_malformed_in_order() {
     let mut last = 0;
     let mut parts_seen = std::collections::BTreeSet::new();
     // The last 8 bytes are the (empty) world's archetype count.
-    let cuts = (0..512)
-        .chain((512..payload.len() - 8).step_by(97))
+    let cuts = (0..768)
+        .chain((768..payload.len() - 8).step_by(97))
         .chain(payload.len() - 8..payload.len());
     for cut in cuts {
         match state_error(&reseal(&payload[..cut])) {

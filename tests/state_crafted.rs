@@ -155,7 +155,7 @@ fn first_reader(path: &str) -> Option<StageId> {
         Some("smooth_report") => StageId::OptimizeQuality,
         Some("quality_report") => StageId::BuildTspline,
         Some("tspline") => StageId::ExtractBezier,
-        Some("extraction_stats") => StageId::CertifyJacobians,
+        Some("extraction_stats" | "spline_fit") => StageId::CertifyJacobians,
         Some(_) => return None,
         None if path.starts_with("world") => StageId::ProjectBoundary,
         None if path.starts_with("config") || path.starts_with("revisions") => StageId::ScreenMesh,

@@ -52,7 +52,7 @@ fn spline_stages_agree_with_the_tmesh_and_with_each_other() {
     let mut per_element: BTreeMap<u32, usize> = BTreeMap::new();
     let mut n = 0;
     let (mut zone_cells, mut zone_elements) = (0usize, std::collections::BTreeSet::new());
-    let control: Vec<DVec3> = model
+    let tmesh: Vec<DVec3> = model
         .control_index
         .iter()
         .map(|&i| {
@@ -62,6 +62,26 @@ fn spline_stages_agree_with_the_tmesh_and_with_each_other() {
                 .0
         })
         .collect();
+    // The spline's control points: the T-mesh nodes, interior ones moved by the control-point
+    // optimisation; boundary copies (and A'..H') exactly where the T-mesh has them.
+    let fit = res.spline_fit.as_ref().expect("extract_bezier ran");
+    let control = fit.control.clone();
+    assert_eq!(control.len(), tmesh.len());
+    for (a, &i) in model.control_index.iter().enumerate() {
+        if qm.charts[i as usize].motion != tsolid::quality::NodeMotion::Free {
+            assert_eq!(control[a], tmesh[a], "boundary control point {a} moved");
+        }
+    }
+    let r = &fit.report;
+    eprintln!("control-point optimisation: {r:?}");
+    assert!(r.worst_after >= r.worst_before, "{r:?}");
+    assert!(r.negative_after <= r.negative_before, "{r:?}");
+    assert_eq!(r.moved_nodes == 0, r.moves == 0);
+    let moved = control.iter().zip(&tmesh).filter(|(a, b)| a != b).count();
+    assert_eq!(moved as u64, r.moved_nodes, "{r:?}");
+    // The control net never inverts a corner that was positive (net floor 0).
+    let tmesh_worst = res.quality_report.as_ref().expect("quality").after().worst;
+    assert!(r.net_worst_after >= tmesh_worst.min(0.0), "{r:?}");
     for (cell, op, geo, q) in world
         .query::<(
             &BezierCell,
@@ -184,6 +204,48 @@ fn spline_stages_agree_with_the_tmesh_and_with_each_other() {
         if id == StageId::ExtractBezier {
             // Re-spawned entities: its data and the cleared qualities change.
             assert_eq!(changed, desc.writes, "{id}");
+        }
+    }
+
+    // The control-point optimisation at work: with a target above this octree's worst Bézier
+    // element (0.48) it moves interior control points and fewer elements stay below it (the
+    // worst element itself does not improve here, measured); a re-run of the spline stages
+    // only.
+    let before = e.resources().bezier_report.clone().expect("certified");
+    let mut config = e.config().clone();
+    config.spline.optimize_target = 0.7;
+    e.set_config(config).expect("valid");
+    e.run_stale().expect("re-runs");
+    let res = e.resources();
+    let r = res.spline_fit.as_ref().expect("fit").report;
+    eprintln!("control-point optimisation, target 0.7: {r:?}");
+    assert!(r.moves > 0, "{r:?}");
+    assert!(r.worst_after >= r.worst_before, "{r:?}");
+    assert!(r.below_target_after < r.below_target_before, "{r:?}");
+    assert!(r.net_worst_after >= 0.0, "{r:?}");
+    let after = res.bezier_report.as_ref().expect("certified");
+    // The Gauss points are among the optimiser's samples, and a non-negative sample never
+    // falls below min(its value, target) by more than the floor slack 1e-3.
+    assert!(
+        after.worst >= before.worst.min(0.7) - 1e-3,
+        "{} → {}",
+        before.worst,
+        after.worst
+    );
+    assert_eq!(after.elements, before.elements);
+    // The stored rational form is the operator applied to the moved control points.
+    let control = &res.spline_fit.as_ref().expect("fit").control;
+    for (op, geo) in e
+        .world()
+        .query::<(&BezierOperator, &BezierGeometry)>()
+        .iter()
+    {
+        for j in 0..64 {
+            let mut p = DVec3::ZERO;
+            for (r, &f) in op.functions.iter().enumerate() {
+                p += op.operator[64 * r + j] * control[f as usize];
+            }
+            assert!((p - geo.weighted_points[j]).length() <= 1e-10 * p.length().max(1.0));
         }
     }
 }

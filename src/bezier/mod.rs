@@ -9,6 +9,7 @@
 pub mod element;
 pub mod fidelity;
 pub mod jacobian;
+pub mod optimize;
 pub mod vtk;
 pub mod vtk_order;
 

@@ -52,10 +52,14 @@ pub fn spline_outputs(engine: &Engine) -> Result<Option<SplineOutputs>, Error> {
     let bezier_vtu = bezier_grid(&elements, &data)
         .map(|grid| grid.to_xml())
         .map_err(|e: VtkError| e.to_string());
-    let nodes = model.control_points(world, qm).ok_or(Error::Output {
-        what: "tspline.iga",
-        message: "a control point is missing".into(),
-    })?;
+    // The spline's control points (the T-mesh nodes moved by the control-point optimisation).
+    let nodes = match &res.spline_fit {
+        Some(fit) => fit.control.clone(),
+        None => model.control_points(world, qm).ok_or(Error::Output {
+            what: "tspline.iga",
+            message: "a control point is missing".into(),
+        })?,
+    };
     let volume = IgaVolume {
         weights: vec![1.0; nodes.len()],
         nodes,

@@ -22,7 +22,7 @@ pub use quality_mesh::{
 pub use radial_map::{RadialMap, RadialShape};
 pub use surface_map::{CubeSurfaceMap, SurfaceSample};
 pub use surface_stats::SurfaceStats;
-pub use tspline_model::{BezierReport, TSplineModel};
+pub use tspline_model::{BezierReport, SplineFit, TSplineModel};
 
 use std::sync::Arc;
 
@@ -60,6 +60,9 @@ pub struct Resources {
     pub tspline: Option<TSplineModel>,
     /// [`crate::Data::BEZIER`]: extraction figures, written by `extract_bezier`.
     pub extraction_stats: Option<crate::tspline::ExtractionStats>,
+    /// [`crate::Data::BEZIER`]: the spline's control points after the optimisation of
+    /// `extract_bezier` and what it did, written by `extract_bezier`.
+    pub spline_fit: Option<SplineFit>,
     /// [`crate::Data::JACOBIANS`]: Bézier Jacobian statistics, written by `certify_jacobians`.
     pub bezier_report: Option<BezierReport>,
 }
@@ -82,6 +85,7 @@ impl Resources {
             quality_report: None,
             tspline: None,
             extraction_stats: None,
+            spline_fit: None,
             bezier_report: None,
         }
     }

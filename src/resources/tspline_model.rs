@@ -48,6 +48,29 @@ impl Fingerprint for TSplineModel {
     }
 }
 
+/// The spline's control points, written with the Bézier elements by `extract_bezier`
+/// ([`crate::Data::BEZIER`]): the T-mesh nodes (`ControlPoint`) moved by the control-point
+/// optimisation ([`crate::bezier::optimize`]; equal to them when it is off), one per topology
+/// node, and what the optimisation did. `tspline.iga` writes these.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SplineFit {
+    /// Control point of every topology node.
+    pub control: Vec<glam::DVec3>,
+    /// The optimiser's figures (report section `bezier.optimize`).
+    pub report: crate::bezier::optimize::FitReport,
+}
+
+impl Fingerprint for SplineFit {
+    fn fingerprint(&self, h: &mut Fingerprinter) {
+        for p in &self.control {
+            for v in p.to_array() {
+                v.fingerprint(h);
+            }
+        }
+        h.u64(self.report.moves);
+    }
+}
+
 /// Bézier Jacobian statistics (report section `bezier`; paper Table 1 "Bézier Jacobian"),
 /// written by `certify_jacobians` ([`crate::Data::JACOBIANS`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -146,6 +146,11 @@ pub(super) fn check(res: &Resources, world: &World) -> Check {
     if let Some(t) = &res.tspline {
         tspline(t, res.quality_mesh.as_ref())?;
     }
+    if let Some(fit) = &res.spline_fit {
+        let n = res.tspline.as_ref().map_or(0, |t| t.topology.nodes.len());
+        same_len("spline_fit", "control", fit.control.len(), n)?;
+        finite3("spline_fit", "control", &fit.control)?;
+    }
     world_refs(world)
 }
 

@@ -1,0 +1,663 @@
+//! Control-point optimisation of the extracted spline: raise the worst Gauss-point scaled
+//! Jacobian of the Bézier elements by moving interior control points (beyond the paper,
+//! whose control points are the T-mesh nodes as they are).
+//!
+//! The spline can fold where its control net does not: in the reconciled zone (docs/
+//! tspline-theory.md §3.3) the averaged Bézier columns change the geometry, and a smooth
+//! basis over a strongly graded net overshoots. Every Bézier element is
+//! `x(s) = Σ_A R_A(s) C_A` with rational basis functions `R_A` that do not depend on the
+//! control points, so moving one control point `C_A` by `δ` changes the Jacobian matrix by
+//! the rank-one term `δ ⊗ ∇R_A(s)`, and by the matrix determinant lemma
+//!
+//! `det(J + δ ∇R_Aᵀ) = det J + ∇R_Aᵀ adj(J) δ`,
+//!
+//! an affine function of `δ` at every point `s`. With the current column-norm product as
+//! normaliser, the per-node problem "maximise the worst scaled Jacobian over the sample
+//! points of every Bézier element in the support of `A`" is therefore the same exact
+//! max–min ratio LP as the T-mesh optimiser's ([`crate::math::lp::max_min_ratio`]), with a
+//! trust box. Objective rows are the samples below `target` that the node influences (a
+//! sample it cannot change would cap the max–min for nothing); every sample with a
+//! non-negative value also gets a floor row that keeps it above min(value, target) (the plain
+//! max–min let positive samples fall to the negative worst: on duck_319, without floor rows
+//! and without the net guard, the elements with a negative sample went from 155 to 5,272). A move is kept only when the true worst over the objective
+//! samples (recomputed exactly from the rank-one update) improves by more than `min_gain`,
+//! every floor holds within [`FLOOR_SLACK`], and the control net's own quality (the
+//! virtual-hex corners of the T-mesh around the node) does not fall below the smaller of
+//! its value before the move and `net_floor`; otherwise the box halves. Only nodes marked movable move (the stage passes the interior nodes: the
+//! boundary control points define the boundary surface, which stays as it is).
+//!
+//! Nodes are visited in ascending order, Gauss–Seidel, the support's sample data updated
+//! after each accepted move; a sweep visits the movable functions of every element whose
+//! worst sample is below `target`. The sweeps stop when no element is below `target`, no
+//! node moved, after [`PATIENCE`] sweeps without progress (worst up by [`PROGRESS`] or fewer
+//! elements below `target`), or after `max_sweeps`. A node is skipped while nothing in its
+//! support changed since its last failed visit. Sequential and in a fixed order, so the result does not
+//! depend on the thread count; the per-element sample set-up runs in parallel.
+//!
+//! Cost: the rational basis does not depend on the control points, so a node's basis
+//! gradients at the samples of its support are computed once and kept for its later visits
+//! (up to [`CACHE_ENTRIES`]); LP rows that cannot reach the smallest value an objective row
+//! can reach within the trust box never bind and are left out of the LP (the acceptance test
+//! checks every sample).
+//!
+//! Samples per Bézier element: the 8 Gauss points of the 2-point rule (Table 1's measure) and
+//! the 8 points of the outermost abscissae of the 4-point rule (0.069, 0.931), which watch
+//! the corners.
+
+use glam::{DMat3, DVec3};
+
+use super::jacobian::scaled_jacobian;
+use crate::math::bernstein;
+use crate::math::lp::{max_min_ratio, RatioConstraint};
+use crate::par;
+use crate::quality::QualityTopology;
+
+/// One Bézier element as the optimiser sees it: its active functions and their operator rows
+/// (`functions.len() × 64`, ξ fastest).
+#[derive(Debug, Clone, Copy)]
+pub struct SplineCell<'a> {
+    /// Global function ids of the rows.
+    pub functions: &'a [u32],
+    /// Extraction operator rows.
+    pub operator: &'a [f64],
+}
+
+/// Parameters (config section `spline`, keys `optimize_*`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FitConfig {
+    /// Maximum sweeps; 0 disables the optimisation.
+    pub max_sweeps: u32,
+    /// Elements whose worst sample scaled Jacobian is below this are worked on.
+    pub target: f64,
+    /// Initial trust-box half-width as a fraction of the node's shortest control-net edge.
+    pub trust_box: f64,
+    /// Box halvings per node visit before giving up.
+    pub max_shrinks: u32,
+    /// Minimum improvement of the local worst for a move to be kept.
+    pub min_gain: f64,
+}
+
+/// What the optimisation did (report section `bezier.optimize`).
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+pub struct FitReport {
+    /// Sweeps run.
+    pub sweeps: u32,
+    /// Accepted moves.
+    pub moves: u64,
+    /// Distinct control points moved.
+    pub moved_nodes: u64,
+    /// Largest displacement of a control point from its T-mesh position, relative to the
+    /// bounding-box diagonal.
+    pub max_displacement: f64,
+    /// Worst sample scaled Jacobian over all Bézier elements before.
+    pub worst_before: f64,
+    /// After.
+    pub worst_after: f64,
+    /// Elements with a negative sample scaled Jacobian before.
+    pub negative_before: u64,
+    /// After.
+    pub negative_after: u64,
+    /// Elements whose worst sample is below the target, before.
+    pub below_target_before: u64,
+    /// After.
+    pub below_target_after: u64,
+    /// Worst virtual-hex corner scaled Jacobian of the control net after (`+∞` without a
+    /// net).
+    pub net_worst_after: f64,
+}
+
+/// The control net the guard watches: its virtual-hex topology, the map from spline node to
+/// net node, and the floor below which no move may push a corner that was above it.
+#[derive(Debug, Clone, Copy)]
+pub struct ControlNet<'a> {
+    /// Virtual hexes and adjacency of the T-mesh.
+    pub topology: &'a QualityTopology,
+    /// `net_index[A]`: the T-mesh node of spline node `A`.
+    pub net_index: &'a [u32],
+    /// Floor (the T-mesh's reported worst).
+    pub floor: f64,
+}
+
+/// A sample counts as influenced by a node when the node's trust box can change its
+/// determinant by more than this fraction of its normaliser.
+const INFLUENCE: f64 = 1e-6;
+
+/// Normaliser factor of the floor rows: a floor row `(det − b·s)/(FLOOR_SCALE·s) ≥ t` lets
+/// a sample fall at most `|t|·FLOOR_SCALE` below its floor `b`.
+const FLOOR_SCALE: f64 = 1e-3;
+
+/// How far below its floor a sample may end in an accepted move.
+const FLOOR_SLACK: f64 = 1e-3;
+
+/// Sweeps without progress (the worst value up by [`PROGRESS`], or fewer elements below the
+/// target) before the optimisation stops.
+const PATIENCE: u32 = 3;
+
+/// Smallest rise of the worst value that counts as progress.
+const PROGRESS: f64 = 1e-3;
+
+/// Incident (element, node) gradient sets kept between visits (16 vectors each, 384 bytes:
+/// at most ≈ 190 MB).
+const CACHE_ENTRIES: usize = 500_000;
+
+/// Number of samples per element.
+const NS: usize = 16;
+
+/// Sample abscissae per axis: 2-point Gauss–Legendre, then the outer 4-point points.
+fn samples() -> [DVec3; NS] {
+    let g2 = [0.211_324_865_405_187_1, 0.788_675_134_594_812_9];
+    let g4 = [0.069_431_844_202_973_71, 0.930_568_155_797_026_3];
+    let mut out = [DVec3::ZERO; NS];
+    for (t, set) in [g2, g4].iter().enumerate() {
+        for k in 0..2 {
+            for j in 0..2 {
+                for i in 0..2 {
+                    out[8 * t + i + 2 * j + 4 * k] = DVec3::new(set[i], set[j], set[k]);
+                }
+            }
+        }
+    }
+    out
+}
+
+/// Bernstein values and gradients of the 64 tricubic functions at the samples.
+struct Table {
+    value: Vec<[f64; 64]>,
+    grad: Vec<[[f64; 64]; 3]>,
+}
+
+fn table() -> Table {
+    let mut value = Vec::with_capacity(NS);
+    let mut grad = Vec::with_capacity(NS);
+    for s in samples() {
+        let b = [s.x, s.y, s.z].map(bernstein::cubic_with_derivative);
+        let mut v = [0.0; 64];
+        let mut g = [[0.0; 64]; 3];
+        for k in 0..4 {
+            for j in 0..4 {
+                for i in 0..4 {
+                    let n = i + 4 * j + 16 * k;
+                    v[n] = b[0].0[i] * b[1].0[j] * b[2].0[k];
+                    g[0][n] = b[0].1[i] * b[1].0[j] * b[2].0[k];
+                    g[1][n] = b[0].0[i] * b[1].1[j] * b[2].0[k];
+                    g[2][n] = b[0].0[i] * b[1].0[j] * b[2].1[k];
+                }
+            }
+        }
+        value.push(v);
+        grad.push(g);
+    }
+    Table { value, grad }
+}
+
+/// Value and gradient of one operator row at sample `q`.
+fn row_at(t: &Table, row: &[f64], q: usize) -> (f64, DVec3) {
+    let (v, g) = (&t.value[q], &t.grad[q]);
+    let (mut n, mut d) = (0.0, [0.0; 3]);
+    for j in 0..64 {
+        let m = row[j];
+        if m != 0.0 {
+            n += m * v[j];
+            d[0] += m * g[0][j];
+            d[1] += m * g[1][j];
+            d[2] += m * g[2][j];
+        }
+    }
+    (n, DVec3::from_array(d))
+}
+
+/// Per element and sample: weight W, its gradient, and the Jacobian matrix.
+#[derive(Debug, Clone, Copy)]
+struct Sample {
+    w: f64,
+    dw: DVec3,
+    j: DMat3,
+}
+
+fn element_samples(
+    t: &Table,
+    cell: &SplineCell<'_>,
+    weights: &[f64],
+    control: &[DVec3],
+) -> [Sample; NS] {
+    std::array::from_fn(|q| {
+        let (mut w, mut dw, mut h, mut dh) = (0.0, DVec3::ZERO, DVec3::ZERO, [DVec3::ZERO; 3]);
+        for (r, &f) in cell.functions.iter().enumerate() {
+            let (n, g) = row_at(t, &cell.operator[64 * r..64 * r + 64], q);
+            let wf = weights[f as usize];
+            let c = control[f as usize];
+            w += wf * n;
+            dw += wf * g;
+            h += wf * n * c;
+            for k in 0..3 {
+                dh[k] += wf * g[k] * c;
+            }
+        }
+        let x = h / w;
+        let cols = [0, 1, 2].map(|k| (dh[k] - x * dw[k]) / w);
+        Sample {
+            w,
+            dw,
+            j: DMat3::from_cols(cols[0], cols[1], cols[2]),
+        }
+    })
+}
+
+fn sample_worst(s: &[Sample; NS]) -> f64 {
+    s.iter()
+        .map(|s| scaled_jacobian(s.j))
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// `adj(J)ᵀ g`: the gradient in `δ` of `det(J + δ gᵀ)`.
+fn det_gradient(j: &DMat3, g: DVec3) -> DVec3 {
+    let (a, b, c) = (j.x_axis, j.y_axis, j.z_axis);
+    g.x * b.cross(c) + g.y * c.cross(a) + g.z * a.cross(b)
+}
+
+fn normaliser(j: &DMat3) -> f64 {
+    j.x_axis.length() * j.y_axis.length() * j.z_axis.length()
+}
+
+/// Raises the worst sample scaled Jacobian of `cells` by moving the `movable` entries of
+/// `control` (module docs). `step[A]`: the length the trust box of node `A` is relative to
+/// (its shortest control-net edge); `diagonal` scales the reported displacement.
+#[allow(clippy::too_many_arguments)]
+pub fn optimize_control_points(
+    cells: &[SplineCell<'_>],
+    weights: &[f64],
+    control: &mut [DVec3],
+    movable: &[bool],
+    step: &[f64],
+    net: Option<ControlNet<'_>>,
+    diagonal: f64,
+    cfg: &FitConfig,
+) -> FitReport {
+    let t = table();
+    let start: Vec<DVec3> = control.to_vec();
+    let mut data: Vec<[Sample; NS]> = par::map(cells, |c| element_samples(&t, c, weights, control));
+    let mut worst: Vec<f64> = data.iter().map(sample_worst).collect();
+    let below = |v: f64| v < cfg.target || v.is_nan();
+    let count_negative = |w: &[f64]| w.iter().filter(|&&v| v < 0.0 || v.is_nan()).count() as u64;
+    let count_below = |w: &[f64]| w.iter().filter(|&&v| below(v)).count() as u64;
+    let mut report = FitReport {
+        worst_before: worst.iter().copied().fold(f64::INFINITY, f64::min),
+        negative_before: count_negative(&worst),
+        below_target_before: count_below(&worst),
+        net_worst_after: f64::INFINITY,
+        ..FitReport::default()
+    };
+    // Incidence: function → (element, row).
+    let mut incident: Vec<Vec<(u32, u32)>> = vec![Vec::new(); control.len()];
+    for (e, c) in cells.iter().enumerate() {
+        for (r, &f) in c.functions.iter().enumerate() {
+            if let Some(list) = incident.get_mut(f as usize) {
+                list.push((e as u32, r as u32));
+            }
+        }
+    }
+    // The control net in its own order (the guard's positions).
+    let mut net_pos: Vec<DVec3> = Vec::new();
+    if let Some(n) = &net {
+        net_pos = vec![DVec3::ZERO; n.topology.n_nodes];
+        for (a, &i) in n.net_index.iter().enumerate() {
+            if let (Some(p), Some(&c)) = (net_pos.get_mut(i as usize), control.get(a)) {
+                *p = c;
+            }
+        }
+    }
+    let mut moved = vec![false; control.len()];
+    // Skip bookkeeping: a counter of accepted moves, the count at which each element last
+    // changed, and the count at which each node last failed.
+    let mut epoch = 0u64;
+    let mut changed_at = vec![0u64; cells.len()];
+    let mut failed_at: Vec<Option<u64>> = vec![None; control.len()];
+    let mut constraints: Vec<RatioConstraint> = Vec::new();
+    let mut grads: Vec<DVec3> = Vec::new();
+    let mut kept: Vec<usize> = Vec::new();
+    let mut candidates_rows: Vec<(usize, DVec3, f64, f64, f64, f64)> = Vec::new();
+    let mut cache: Vec<Option<Vec<[DVec3; NS]>>> = vec![None; control.len()];
+    let mut cached = 0usize;
+    let mut floors: Vec<(usize, f64)> = Vec::new();
+    let mut best = (report.worst_before, usize::MAX);
+    let mut stalled = 0u32;
+    for _ in 0..cfg.max_sweeps {
+        let mut candidates: Vec<u32> = Vec::new();
+        for (e, c) in cells.iter().enumerate() {
+            if worst[e] < cfg.target || worst[e].is_nan() {
+                candidates.extend(
+                    c.functions
+                        .iter()
+                        .copied()
+                        .filter(|&f| movable.get(f as usize).copied().unwrap_or(false)),
+                );
+            }
+        }
+        if candidates.is_empty() {
+            break;
+        }
+        candidates.sort_unstable();
+        candidates.dedup();
+        report.sweeps += 1;
+        let mut moves_this_sweep = 0u64;
+        for &a in &candidates {
+            let a = a as usize;
+            let inc = &incident[a];
+            // Constraints: one per (incident element, sample) that the node influences within
+            // its trust box (a sample it cannot move caps the max–min without being
+            // changeable: it stays as it is whatever the node does).
+            constraints.clear();
+            grads.clear();
+            kept.clear();
+            floors.clear();
+            if let Some(f) = failed_at[a] {
+                if inc.iter().all(|&(e, _)| changed_at[e as usize] <= f) {
+                    // Nothing in its support changed since its last failed visit.
+                    continue;
+                }
+            }
+            let wa = weights[a];
+            let hw0 = cfg.trust_box * step[a];
+            // ∇R_A at every sample of every incident element (parallel, ordered). R_A does not
+            // depend on the control points, so the gradients of a node are kept for its later
+            // visits while the cache has room.
+            let computed;
+            let basis_grads: &[[DVec3; NS]] = match &cache[a] {
+                Some(g) => g,
+                None => {
+                    let g: Vec<[DVec3; NS]> = par::map(inc, |&(e, r)| {
+                        let cell = &cells[e as usize];
+                        let row = &cell.operator[64 * r as usize..64 * r as usize + 64];
+                        let d = &data[e as usize];
+                        std::array::from_fn(|q| {
+                            let (n, g) = row_at(&t, row, q);
+                            let s = &d[q];
+                            wa * (g * s.w - n * s.dw) / (s.w * s.w)
+                        })
+                    });
+                    if cached + g.len() <= CACHE_ENTRIES {
+                        cached += g.len();
+                        cache[a] = Some(g);
+                        cache[a].as_deref().unwrap_or(&[])
+                    } else {
+                        computed = g;
+                        &computed
+                    }
+                }
+            };
+            // Rows: (gradient, value, normaliser, floor) per influenced sample.
+            candidates_rows.clear();
+            for (&(e, _), bg) in inc.iter().zip(basis_grads) {
+                for (q, s) in data[e as usize].iter().enumerate() {
+                    let grad = bg[q];
+                    let c = det_gradient(&s.j, grad);
+                    let norm = normaliser(&s.j).max(f64::MIN_POSITIVE);
+                    let k = grads.len();
+                    grads.push(grad);
+                    if c.length() * hw0 > INFLUENCE * norm {
+                        let h = s.j.determinant();
+                        let v = h / norm;
+                        // Largest change of the ratio within the box.
+                        let reach = (c.x.abs() + c.y.abs() + c.z.abs()) * hw0 / norm;
+                        candidates_rows.push((k, c, h, norm, v, reach));
+                    }
+                }
+            }
+            // The LP optimum is at most the smallest value an objective row can reach; rows
+            // that stay above it everywhere in the box never bind and are left out of the LP
+            // (the acceptance test below still checks every sample).
+            let cap = candidates_rows
+                .iter()
+                .filter(|r| r.4 < cfg.target || r.4.is_nan())
+                .map(|r| r.4 + r.5)
+                .fold(f64::INFINITY, f64::min);
+            for &(k, c, h, norm, v, reach) in &candidates_rows {
+                if v < cfg.target || v.is_nan() {
+                    kept.push(k);
+                    if v - reach <= cap || v.is_nan() {
+                        constraints.push(RatioConstraint { g: c, h, s: norm });
+                    }
+                }
+                if v >= 0.0 {
+                    // Floor row: the sample may not fall below min(v, target).
+                    let b = v.min(cfg.target);
+                    floors.push((k, b));
+                    if (v - b - reach) / FLOOR_SCALE <= cap {
+                        constraints.push(RatioConstraint {
+                            g: c,
+                            h: h - b * norm,
+                            s: FLOOR_SCALE * norm,
+                        });
+                    }
+                }
+            }
+            if kept.is_empty() {
+                continue;
+            }
+            let local = kept
+                .iter()
+                .map(|&k| {
+                    let (e, q) = (inc[k / NS].0 as usize, k % NS);
+                    scaled_jacobian(data[e][q].j)
+                })
+                .fold(f64::INFINITY, f64::min);
+            let net_before = net.as_ref().map(|n| {
+                let i = n.net_index[a];
+                n.topology.local_worst(&net_pos, i, net_pos[i as usize])
+            });
+            let mut hw = cfg.trust_box * step[a];
+            let mut accepted = false;
+            for _ in 0..=cfg.max_shrinks {
+                let Ok(sol) = max_min_ratio(&constraints, DVec3::ZERO, DVec3::splat(hw)) else {
+                    break;
+                };
+                if sol.t <= local + cfg.min_gain || sol.t.is_nan() || sol.x == DVec3::ZERO {
+                    // The LP sees no gain in this box; a smaller one will not either.
+                    break;
+                }
+                let d = sol.x;
+                let mut new_local = f64::INFINITY;
+                for &k in &kept {
+                    let (e, q) = (inc[k / NS].0 as usize, k % NS);
+                    let j = data[e][q].j + outer(d, grads[k]);
+                    new_local = new_local.min(scaled_jacobian(j));
+                }
+                let floors_ok = floors.iter().all(|&(k, b)| {
+                    let (e, q) = (inc[k / NS].0 as usize, k % NS);
+                    scaled_jacobian(data[e][q].j + outer(d, grads[k])) >= b - FLOOR_SLACK
+                });
+                let net_ok = floors_ok
+                    && match (&net, net_before) {
+                        (Some(n), Some(before)) => {
+                            let i = n.net_index[a];
+                            let after =
+                                n.topology.local_worst(&net_pos, i, net_pos[i as usize] + d);
+                            after >= before.min(n.floor)
+                        }
+                        _ => true,
+                    };
+                if new_local > local + cfg.min_gain && net_ok {
+                    let mut k = 0;
+                    for &(e, _) in inc {
+                        for s in data[e as usize].iter_mut() {
+                            s.j += outer(d, grads[k]);
+                            k += 1;
+                        }
+                        worst[e as usize] = sample_worst(&data[e as usize]);
+                    }
+                    epoch += 1;
+                    for &(e, _) in inc {
+                        changed_at[e as usize] = epoch;
+                    }
+                    accepted = true;
+                    control[a] += d;
+                    if let Some(n) = &net {
+                        net_pos[n.net_index[a] as usize] += d;
+                    }
+                    moved[a] = true;
+                    moves_this_sweep += 1;
+                    break;
+                }
+                hw *= 0.5;
+            }
+            failed_at[a] = if accepted { None } else { Some(epoch) };
+        }
+        report.moves += moves_this_sweep;
+        if moves_this_sweep == 0 {
+            break;
+        }
+        // Progress: the worst value and the number of elements below the target.
+        let now = (
+            worst.iter().copied().fold(f64::INFINITY, f64::min),
+            worst.iter().filter(|&&v| below(v)).count(),
+        );
+        if now.0 > best.0 + PROGRESS || now.1 < best.1 {
+            best = now;
+            stalled = 0;
+        } else {
+            stalled += 1;
+            if stalled >= PATIENCE {
+                break;
+            }
+        }
+    }
+    report.moved_nodes = moved.iter().filter(|&&m| m).count() as u64;
+    report.max_displacement = control
+        .iter()
+        .zip(&start)
+        .map(|(c, s)| (*c - *s).length())
+        .fold(0.0, f64::max)
+        / diagonal;
+    report.worst_after = worst.iter().copied().fold(f64::INFINITY, f64::min);
+    report.negative_after = count_negative(&worst);
+    report.below_target_after = count_below(&worst);
+    if let Some(n) = &net {
+        report.net_worst_after = n.topology.worst(&net_pos);
+    }
+    report
+}
+
+/// `d gᵀ`: column k is `d · g_k`.
+fn outer(d: DVec3, g: DVec3) -> DMat3 {
+    DMat3::from_cols(d * g.x, d * g.y, d * g.z)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// One tricubic Bézier element whose 64 functions are its Bernstein polynomials (identity
+    /// operator), control points on the uniform lattice of the unit cube.
+    fn lattice() -> (Vec<u32>, Vec<f64>, Vec<DVec3>) {
+        let functions: Vec<u32> = (0..64).collect();
+        let mut operator = vec![0.0; 64 * 64];
+        for i in 0..64 {
+            operator[65 * i] = 1.0;
+        }
+        let control = (0..64)
+            .map(|n| DVec3::new((n % 4) as f64, ((n / 4) % 4) as f64, (n / 16) as f64) / 3.0)
+            .collect();
+        (functions, operator, control)
+    }
+
+    fn config() -> FitConfig {
+        FitConfig {
+            max_sweeps: 200,
+            target: 0.2,
+            trust_box: 0.25,
+            max_shrinks: 4,
+            min_gain: 1e-9,
+        }
+    }
+
+    #[test]
+    fn a_folded_element_is_untangled_by_its_movable_control_points() {
+        let (functions, operator, mut control) = lattice();
+        // The 8 corner points stay; the rest may move.
+        let corner = |n: usize| {
+            [n % 4, (n / 4) % 4, n / 16]
+                .iter()
+                .all(|&c| c == 0 || c == 3)
+        };
+        // Pull the edge point next to corner 0 back through the corner: the element folds
+        // there (dx/dξ ≈ 3(P₁ − P₀) < 0).
+        control[1].x = -0.6;
+        let start = control.clone();
+        let cells = [SplineCell {
+            functions: &functions,
+            operator: &operator,
+        }];
+        let movable: Vec<bool> = (0..64).map(|n| !corner(n)).collect();
+        let step = vec![1.0 / 3.0; 64];
+        let report = optimize_control_points(
+            &cells,
+            &[1.0; 64],
+            &mut control,
+            &movable,
+            &step,
+            None,
+            3f64.sqrt(),
+            &config(),
+        );
+        assert!(report.worst_before < 0.0, "{report:?}");
+        assert_eq!(report.negative_before, 1);
+        assert_eq!(report.negative_after, 0, "{report:?}");
+        assert!(report.worst_after >= 0.2, "{report:?}");
+        assert!(report.moves > 0 && report.moved_nodes >= 1);
+        for n in (0..64).filter(|&n| corner(n)) {
+            assert_eq!(control[n], start[n], "fixed control point {n} moved");
+        }
+        // The reported worst is the element's true worst sample at the new control points.
+        let element =
+            crate::bezier::RationalBezier::from_extraction(&operator, &[1.0; 64], &control)
+                .expect("valid element");
+        let gauss = crate::bezier::jacobian::gauss_scaled_jacobians(&element)
+            .into_iter()
+            .fold(f64::INFINITY, f64::min);
+        assert!(gauss >= report.worst_after - 1e-12, "{gauss} {report:?}");
+    }
+
+    #[test]
+    fn a_good_element_is_left_alone() {
+        let (functions, operator, mut control) = lattice();
+        let start = control.clone();
+        let cells = [SplineCell {
+            functions: &functions,
+            operator: &operator,
+        }];
+        let report = optimize_control_points(
+            &cells,
+            &[1.0; 64],
+            &mut control,
+            &[true; 64],
+            &[1.0 / 3.0; 64],
+            None,
+            3f64.sqrt(),
+            &config(),
+        );
+        assert_eq!(report.moves, 0);
+        assert_eq!(report.sweeps, 0);
+        assert_eq!(control, start);
+        assert!((report.worst_after - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_determinant_is_affine_in_one_control_point() {
+        let j = DMat3::from_cols(
+            DVec3::new(1.0, 0.2, -0.1),
+            DVec3::new(0.3, 0.9, 0.4),
+            DVec3::new(-0.2, 0.1, 1.1),
+        );
+        let g = DVec3::new(0.7, -0.4, 0.25);
+        let c = det_gradient(&j, g);
+        for d in [
+            DVec3::new(0.1, 0.0, 0.0),
+            DVec3::new(-0.3, 0.5, 0.2),
+            DVec3::new(2.0, -1.0, 3.0),
+        ] {
+            let exact = (j + outer(d, g)).determinant();
+            let affine = j.determinant() + c.dot(d);
+            assert!((exact - affine).abs() <= 1e-12 * exact.abs().max(1.0));
+        }
+    }
+}
