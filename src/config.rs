@@ -91,8 +91,10 @@ pub struct SplineConfig {
     pub optimize_trust_box: f64,
     /// A move may lower a virtual-hex corner scaled Jacobian of the control net (the T-mesh
     /// with the moved control points) only down to the smaller of its value before and this.
-    /// Default 0: the control net stays untangled (measured on duck_319: a floor at the
-    /// T-mesh's worst, 0.506, blocked 90 % of the moves). Range [0, 1].
+    /// Default 0.1: the control net stays untangled and away from degenerate corners
+    /// (measured on duck_319: 30 Bézier elements negative at a Gauss point with 0.1, 25
+    /// with 0 but the net's worst corner then fell to 1e-6, 38 with the T-mesh's worst,
+    /// 0.506, which blocked 90 % of the moves). Range [0, 1].
     pub optimize_net_floor: f64,
 }
 
@@ -104,7 +106,7 @@ impl SplineConfig {
             optimize_sweeps: 50,
             optimize_target: 0.2,
             optimize_trust_box: 0.25,
-            optimize_net_floor: 0.0,
+            optimize_net_floor: 0.1,
         }
     }
 

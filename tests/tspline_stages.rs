@@ -79,9 +79,10 @@ fn spline_stages_agree_with_the_tmesh_and_with_each_other() {
     assert_eq!(r.moved_nodes == 0, r.moves == 0);
     let moved = control.iter().zip(&tmesh).filter(|(a, b)| a != b).count();
     assert_eq!(moved as u64, r.moved_nodes, "{r:?}");
-    // The control net never inverts a corner that was positive (net floor 0).
+    // The control net's worst corner never falls below min(the T-mesh's worst, net floor).
     let tmesh_worst = res.quality_report.as_ref().expect("quality").after().worst;
-    assert!(r.net_worst_after >= tmesh_worst.min(0.0), "{r:?}");
+    let floor = e.config().spline.optimize_net_floor;
+    assert!(r.net_worst_after >= tmesh_worst.min(floor), "{r:?}");
     for (cell, op, geo, q) in world
         .query::<(
             &BezierCell,
@@ -222,7 +223,7 @@ fn spline_stages_agree_with_the_tmesh_and_with_each_other() {
     assert!(r.moves > 0, "{r:?}");
     assert!(r.worst_after >= r.worst_before, "{r:?}");
     assert!(r.below_target_after < r.below_target_before, "{r:?}");
-    assert!(r.net_worst_after >= 0.0, "{r:?}");
+    assert!(r.net_worst_after >= floor.min(tmesh_worst), "{r:?}");
     let after = res.bezier_report.as_ref().expect("certified");
     // The Gauss points are among the optimiser's samples, and a non-negative sample never
     // falls below min(its value, target) by more than the floor slack 1e-3.
