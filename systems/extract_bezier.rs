@@ -112,7 +112,8 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
         // The rational Bézier form of the moved control points (the operators are unchanged).
         let geometry = par::map(&extraction.elements, |b| {
             let rows: Vec<DVec3> = b.functions.iter().map(|&f| control[f as usize]).collect();
-            RationalBezier::from_extraction(&b.operator, &vec![1.0; rows.len()], &rows)
+            let w: Vec<f64> = b.functions.iter().map(|&f| weights[f as usize]).collect();
+            RationalBezier::from_extraction(&b.operator, &w, &rows)
         });
         for (i, (b, g)) in extraction.elements.iter_mut().zip(geometry).enumerate() {
             b.bezier = g.map_err(|source| TSplineError::Bezier {
@@ -173,34 +174,6 @@ fn optimize(
                 .is_some_and(|c| c.motion == NodeMotion::Free)
         })
         .collect();
-    // Shortest control-net edge per node (T-mesh position index).
-    let mut net_pos = vec![DVec3::ZERO; qm.nodes.len()];
-    for (a, &i) in model.control_index.iter().enumerate() {
-        if let Some(p) = net_pos.get_mut(i as usize) {
-            *p = control[a];
-        }
-    }
-    let mut shortest = vec![f64::INFINITY; qm.nodes.len()];
-    for hex in &qm.hexes {
-        for [a, b] in crate::math::hex::EDGES {
-            let (a, b) = (hex[a as usize] as usize, hex[b as usize] as usize);
-            let l = (net_pos[a] - net_pos[b]).length();
-            shortest[a] = shortest[a].min(l);
-            shortest[b] = shortest[b].min(l);
-        }
-    }
-    let step: Vec<f64> = model
-        .control_index
-        .iter()
-        .map(|&i| {
-            let l = shortest.get(i as usize).copied().unwrap_or(0.0);
-            if l.is_finite() {
-                l
-            } else {
-                0.0
-            }
-        })
-        .collect();
     let cells: Vec<SplineCell<'_>> = extraction
         .elements
         .iter()
@@ -214,6 +187,7 @@ fn optimize(
         net_index: &model.control_index,
         floor: net_floor,
     };
+    let step = net.shortest_edges(control);
     optimize_control_points(
         &cells,
         weights,

@@ -140,6 +140,60 @@ const PROGRESS: f64 = 1e-3;
 /// at most ≈ 190 MB).
 const CACHE_ENTRIES: usize = 500_000;
 
+/// One sample a node influences: its index in the node's incident samples, the gradient of
+/// its determinant in the node's move, determinant, normaliser and scaled value now, the
+/// largest change of that value within the trust box, whether it is an objective row (below
+/// the target) and its floor (non-negative samples: min(value, target)).
+struct Row {
+    k: usize,
+    c: DVec3,
+    h: f64,
+    norm: f64,
+    v: f64,
+    reach: f64,
+    objective: bool,
+    floor: Option<f64>,
+}
+
+impl ControlNet<'_> {
+    /// The control points `control` (spline order) in the net's node order.
+    pub fn positions(&self, control: &[DVec3]) -> Vec<DVec3> {
+        let mut pos = vec![DVec3::ZERO; self.topology.n_nodes];
+        for (a, &i) in self.net_index.iter().enumerate() {
+            if let (Some(p), Some(&c)) = (pos.get_mut(i as usize), control.get(a)) {
+                *p = c;
+            }
+        }
+        pos
+    }
+
+    /// Per spline node: the length of its shortest control-net edge (hex edges; 0 for a node
+    /// on no hex), the length its trust box is relative to.
+    pub fn shortest_edges(&self, control: &[DVec3]) -> Vec<f64> {
+        let pos = self.positions(control);
+        let mut shortest = vec![f64::INFINITY; pos.len()];
+        for hex in &self.topology.hexes {
+            for [a, b] in crate::math::hex::EDGES {
+                let (a, b) = (hex[a as usize] as usize, hex[b as usize] as usize);
+                let l = (pos[a] - pos[b]).length();
+                shortest[a] = shortest[a].min(l);
+                shortest[b] = shortest[b].min(l);
+            }
+        }
+        self.net_index
+            .iter()
+            .map(|&i| {
+                let l = shortest.get(i as usize).copied().unwrap_or(0.0);
+                if l.is_finite() {
+                    l
+                } else {
+                    0.0
+                }
+            })
+            .collect()
+    }
+}
+
 /// Number of samples per element.
 const NS: usize = 16;
 
@@ -297,15 +351,7 @@ pub fn optimize_control_points(
         }
     }
     // The control net in its own order (the guard's positions).
-    let mut net_pos: Vec<DVec3> = Vec::new();
-    if let Some(n) = &net {
-        net_pos = vec![DVec3::ZERO; n.topology.n_nodes];
-        for (a, &i) in n.net_index.iter().enumerate() {
-            if let (Some(p), Some(&c)) = (net_pos.get_mut(i as usize), control.get(a)) {
-                *p = c;
-            }
-        }
-    }
+    let mut net_pos: Vec<DVec3> = net.as_ref().map_or(Vec::new(), |n| n.positions(control));
     let mut moved = vec![false; control.len()];
     // Skip bookkeeping: a counter of accepted moves, the count at which each element last
     // changed, and the count at which each node last failed.
@@ -314,11 +360,9 @@ pub fn optimize_control_points(
     let mut failed_at: Vec<Option<u64>> = vec![None; control.len()];
     let mut constraints: Vec<RatioConstraint> = Vec::new();
     let mut grads: Vec<DVec3> = Vec::new();
-    let mut kept: Vec<usize> = Vec::new();
-    let mut candidates_rows: Vec<(usize, DVec3, f64, f64, f64, f64)> = Vec::new();
+    let mut rows: Vec<Row> = Vec::new();
     let mut cache: Vec<Option<Vec<[DVec3; NS]>>> = vec![None; control.len()];
     let mut cached = 0usize;
-    let mut floors: Vec<(usize, f64)> = Vec::new();
     let mut best = (report.worst_before, usize::MAX);
     let mut stalled = 0u32;
     for _ in 0..cfg.max_sweeps {
@@ -348,8 +392,7 @@ pub fn optimize_control_points(
             // changeable: it stays as it is whatever the node does).
             constraints.clear();
             grads.clear();
-            kept.clear();
-            floors.clear();
+            rows.clear();
             if let Some(f) = failed_at[a] {
                 if inc.iter().all(|&(e, _)| changed_at[e as usize] <= f) {
                     // Nothing in its support changed since its last failed visit.
@@ -385,8 +428,7 @@ pub fn optimize_control_points(
                     }
                 }
             };
-            // Rows: (gradient, value, normaliser, floor) per influenced sample.
-            candidates_rows.clear();
+            // One row per influenced sample.
             for (&(e, _), bg) in inc.iter().zip(basis_grads) {
                 for (q, s) in data[e as usize].iter().enumerate() {
                     let grad = bg[q];
@@ -399,47 +441,53 @@ pub fn optimize_control_points(
                         let v = h / norm;
                         // Largest change of the ratio within the box.
                         let reach = (c.x.abs() + c.y.abs() + c.z.abs()) * hw0 / norm;
-                        candidates_rows.push((k, c, h, norm, v, reach));
+                        rows.push(Row {
+                            k,
+                            c,
+                            h,
+                            norm,
+                            v,
+                            reach,
+                            objective: below(v),
+                            floor: (v >= 0.0).then(|| v.min(cfg.target)),
+                        });
                     }
                 }
             }
             // The LP optimum is at most the smallest value an objective row can reach; rows
             // that stay above it everywhere in the box never bind and are left out of the LP
             // (the acceptance test below still checks every sample).
-            let cap = candidates_rows
+            let cap = rows
                 .iter()
-                .filter(|r| r.4 < cfg.target || r.4.is_nan())
-                .map(|r| r.4 + r.5)
+                .filter(|r| r.objective)
+                .map(|r| r.v + r.reach)
                 .fold(f64::INFINITY, f64::min);
-            for &(k, c, h, norm, v, reach) in &candidates_rows {
-                if v < cfg.target || v.is_nan() {
-                    kept.push(k);
-                    if v - reach <= cap || v.is_nan() {
-                        constraints.push(RatioConstraint { g: c, h, s: norm });
-                    }
+            for r in &rows {
+                if r.objective && (r.v - r.reach <= cap || r.v.is_nan()) {
+                    constraints.push(RatioConstraint {
+                        g: r.c,
+                        h: r.h,
+                        s: r.norm,
+                    });
                 }
-                if v >= 0.0 {
-                    // Floor row: the sample may not fall below min(v, target).
-                    let b = v.min(cfg.target);
-                    floors.push((k, b));
-                    if (v - b - reach) / FLOOR_SCALE <= cap {
+                // Floor row: the sample may not fall below min(v, target).
+                if let Some(b) = r.floor {
+                    if (r.v - b - r.reach) / FLOOR_SCALE <= cap {
                         constraints.push(RatioConstraint {
-                            g: c,
-                            h: h - b * norm,
-                            s: FLOOR_SCALE * norm,
+                            g: r.c,
+                            h: r.h - b * r.norm,
+                            s: FLOOR_SCALE * r.norm,
                         });
                     }
                 }
             }
-            if kept.is_empty() {
+            if !rows.iter().any(|r| r.objective) {
                 continue;
             }
-            let local = kept
+            let local = rows
                 .iter()
-                .map(|&k| {
-                    let (e, q) = (inc[k / NS].0 as usize, k % NS);
-                    scaled_jacobian(data[e][q].j)
-                })
+                .filter(|r| r.objective)
+                .map(|r| r.v)
                 .fold(f64::INFINITY, f64::min);
             let net_before = net.as_ref().map(|n| {
                 let i = n.net_index[a];
@@ -456,16 +504,19 @@ pub fn optimize_control_points(
                     break;
                 }
                 let d = sol.x;
+                // The true values at the move (exact rank-one update of each Jacobian).
                 let mut new_local = f64::INFINITY;
-                for &k in &kept {
-                    let (e, q) = (inc[k / NS].0 as usize, k % NS);
-                    let j = data[e][q].j + outer(d, grads[k]);
-                    new_local = new_local.min(scaled_jacobian(j));
+                let mut floors_ok = true;
+                for r in &rows {
+                    let (e, q) = (inc[r.k / NS].0 as usize, r.k % NS);
+                    let value = scaled_jacobian(data[e][q].j + outer(d, grads[r.k]));
+                    if r.objective {
+                        new_local = new_local.min(value);
+                    }
+                    if let Some(b) = r.floor {
+                        floors_ok &= value >= b - FLOOR_SLACK;
+                    }
                 }
-                let floors_ok = floors.iter().all(|&(k, b)| {
-                    let (e, q) = (inc[k / NS].0 as usize, k % NS);
-                    scaled_jacobian(data[e][q].j + outer(d, grads[k])) >= b - FLOOR_SLACK
-                });
                 let net_ok = floors_ok
                     && match (&net, net_before) {
                         (Some(n), Some(before)) => {

@@ -23,8 +23,9 @@ pub struct SplineOutputs {
 /// The T-spline outputs once `certify_jacobians` ran, `None` before.
 pub fn spline_outputs(engine: &Engine) -> Result<Option<SplineOutputs>, Error> {
     let res = engine.resources();
-    let (Some(model), Some(qm), Some(_)) = (&res.tspline, &res.quality_mesh, &res.bezier_report)
-    else {
+    // `extract_bezier` writes the spline's control points (the T-mesh nodes moved by the
+    // control-point optimisation) with the Bézier elements `certify_jacobians` reads.
+    let (Some(fit), Some(_)) = (&res.spline_fit, &res.bezier_report) else {
         return Ok(None);
     };
     let world = engine.world();
@@ -52,14 +53,7 @@ pub fn spline_outputs(engine: &Engine) -> Result<Option<SplineOutputs>, Error> {
     let bezier_vtu = bezier_grid(&elements, &data)
         .map(|grid| grid.to_xml())
         .map_err(|e: VtkError| e.to_string());
-    // The spline's control points (the T-mesh nodes moved by the control-point optimisation).
-    let nodes = match &res.spline_fit {
-        Some(fit) => fit.control.clone(),
-        None => model.control_points(world, qm).ok_or(Error::Output {
-            what: "tspline.iga",
-            message: "a control point is missing".into(),
-        })?,
-    };
+    let nodes = fit.control.clone();
     let volume = IgaVolume {
         weights: vec![1.0; nodes.len()],
         nodes,
