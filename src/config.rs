@@ -81,7 +81,8 @@ pub struct SplineConfig {
     /// ([`crate::bezier::optimize`]): interior control points move, each by an exact per-node
     /// LP, to raise the worst Gauss-point scaled Jacobian of the Bézier elements in their
     /// support, without lowering the control net's own worst below the T-mesh's. Default 50;
-    /// 0 = the control points are the T-mesh nodes as they are (the paper). Range 0–10,000.
+    /// 0 = no LP sweeps (with `untangle_rounds` = 0 too, the control points are the T-mesh
+    /// nodes as they are: the paper). Range 0–10,000.
     pub optimize_sweeps: u32,
     /// Bézier elements whose worst sample scaled Jacobian is below this are worked on.
     /// Default 0.2 (the goal of issue #7). Range [0, 1].
@@ -96,6 +97,21 @@ pub struct SplineConfig {
     /// with 0 but the net's worst corner then fell to 1e-6, 38 with the T-mesh's worst,
     /// 0.506, which blocked 90 % of the moves). Range [0, 1].
     pub optimize_net_floor: f64,
+    /// Continuation rounds of the global untangling that runs before the LP sweeps
+    /// ([`crate::bezier::untangle`]): the regularised shape energy of the T-mesh untangler at
+    /// the Bézier samples and the control net's corners, minimised over the interior control
+    /// points of the elements below `optimize_target` at once. Default 50; 0 disables it.
+    /// Range 0–10,000.
+    pub untangle_rounds: u32,
+    /// L-BFGS iterations per untangling round. Default 30. Range 1–100,000.
+    pub untangle_iterations: u32,
+    /// Weight of the control net's virtual-hex corners in the untangling energy, relative
+    /// to one Bézier sample. Default 0: the net may tangle where the spline needs it (the
+    /// geometry, not the net, is what the analysis sees); measured on duck_319 with 1: the
+    /// net stays untangled (worst 0.01) but the untangling needs 24 rounds instead of 3 and
+    /// leaves 8 instead of 2 Bézier elements proven inverted between the samples. Range
+    /// [0, 100].
+    pub untangle_net_weight: f64,
 }
 
 impl SplineConfig {
@@ -107,6 +123,9 @@ impl SplineConfig {
             optimize_target: 0.2,
             optimize_trust_box: 0.25,
             optimize_net_floor: 0.1,
+            untangle_rounds: 50,
+            untangle_iterations: 10,
+            untangle_net_weight: 0.0,
         }
     }
 
@@ -118,6 +137,14 @@ impl SplineConfig {
             trust_box: self.optimize_trust_box,
             max_shrinks: 4,
             min_gain: 1e-9,
+            untangle: crate::bezier::untangle::SplineUntangle {
+                max_rounds: self.untangle_rounds,
+                iterations: self.untangle_iterations,
+                theta: 0.1,
+                target: self.optimize_target,
+                patience: 10,
+                net_weight: self.untangle_net_weight,
+            },
         }
     }
 
@@ -142,6 +169,27 @@ impl SplineConfig {
             0.0,
             1.0,
             "a scaled Jacobian in [0, 1]",
+        )?;
+        check_range(
+            "spline.untangle_rounds",
+            f64::from(self.untangle_rounds),
+            0.0,
+            10_000.0,
+            "an integer in [0, 10000]",
+        )?;
+        check_range(
+            "spline.untangle_iterations",
+            f64::from(self.untangle_iterations),
+            1.0,
+            100_000.0,
+            "an integer in [1, 100000]",
+        )?;
+        check_range(
+            "spline.untangle_net_weight",
+            self.untangle_net_weight,
+            0.0,
+            100.0,
+            "a weight in [0, 100]",
         )?;
         if !(self.optimize_trust_box > 0.0 && self.optimize_trust_box <= 1.0) {
             return Err(ConfigError::OutOfRange {

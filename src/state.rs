@@ -65,7 +65,7 @@ use codec::CodecError;
 /// The first 8 bytes of every state file.
 pub const MAGIC: [u8; 8] = *b"TSOLIDST";
 /// The payload layout version this build reads and writes.
-pub const FORMAT_VERSION: u32 = 6;
+pub const FORMAT_VERSION: u32 = 7;
 /// Header size in bytes.
 pub const HEADER_LEN: usize = 40;
 
@@ -770,11 +770,11 @@ mod tests {
             })
         );
         let mut bytes = MAGIC.to_vec();
-        bytes.extend_from_slice(&7u32.to_le_bytes());
+        bytes.extend_from_slice(&99u32.to_le_bytes());
         match check_header(&bytes) {
             Err(StateError::UnsupportedVersion {
                 found, supported, ..
-            }) => assert_eq!((found, supported), (7, FORMAT_VERSION)),
+            }) => assert_eq!((found, supported), (99, FORMAT_VERSION)),
             other => panic!("{other:?}"),
         }
     }

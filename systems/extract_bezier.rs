@@ -8,9 +8,11 @@
 //! step at the irregular zone (theory §3.3: conflicting Bézier slots get one averaged column,
 //! in homogeneous form), so the basis is exactly C0 there and unchanged (C2) elsewhere; then
 //! w^b = Σ w_i M[i,·] and w^b P^b = Σ w_i M[i,·] C_i with weights 1 and control points = the
-//! optimised T-mesh nodes, after the control-point optimisation ([`crate::bezier::optimize`],
-//! `spline.optimize_sweeps` > 0) has moved interior ones to raise the worst sample scaled
-//! Jacobian of the Bézier elements (boundary copies stay). A re-run replaces the previous
+//! optimised T-mesh nodes, after the control-point optimisation ([`crate::bezier::optimize`]:
+//! the global untangling of [`crate::bezier::untangle`], `spline.untangle_rounds` > 0, then
+//! the per-node LP sweeps, `spline.optimize_sweeps` > 0) has moved interior ones to raise the
+//! worst sample scaled Jacobian of the Bézier elements (boundary copies stay). A re-run
+//! replaces the previous
 //! Bézier entities.
 //! Cost: O(Bézier elements · IEN · 64), parallel per element. Progress: ticks per zone element
 //! in every zone round, per T-mesh element (Step A) and per Bézier element (rational form).

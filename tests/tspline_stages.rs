@@ -79,9 +79,13 @@ fn spline_stages_agree_with_the_tmesh_and_with_each_other() {
     assert_eq!(r.moved_nodes == 0, r.moves == 0);
     let moved = control.iter().zip(&tmesh).filter(|(a, b)| a != b).count();
     assert_eq!(moved as u64, r.moved_nodes, "{r:?}");
-    // The control net's worst corner never falls below min(the T-mesh's worst, net floor).
+    // Without the global untangling (no negative sample here: it does not run), the LP
+    // guard keeps the control net's worst corner at or above min(the T-mesh's worst, net
+    // floor).
     let tmesh_worst = res.quality_report.as_ref().expect("quality").after().worst;
     let floor = e.config().spline.optimize_net_floor;
+    assert_eq!(r.untangle_rounds, 0, "{r:?}");
+    assert_eq!(r.untangle_negative_after, r.negative_before, "{r:?}");
     assert!(r.net_worst_after >= tmesh_worst.min(floor), "{r:?}");
     for (cell, op, geo, q) in world
         .query::<(
@@ -249,4 +253,126 @@ fn spline_stages_agree_with_the_tmesh_and_with_each_other() {
             assert!((p - geo.weighted_points[j]).length() <= 1e-10 * p.length().max(1.0));
         }
     }
+}
+
+/// The global untangling of the spline's control points on a real mesh's extraction: fold the
+/// spline by pushing every 5th interior control point through its neighbours, then untangle.
+/// Only interior points move, the negative samples go, and the Gauss-point Jacobians of the
+/// moved spline (a subset of the untangler's samples) are positive.
+#[test]
+fn the_spline_untangling_repairs_folded_interior_control_points() {
+    use tsolid::bezier::optimize::{ControlNet, SplineCell};
+    use tsolid::bezier::untangle::{untangle_control_points, SplineUntangle};
+    let e = engine();
+    let res = e.resources();
+    let model = res.tspline.as_ref().expect("build_tspline ran");
+    let qm = res.quality_mesh.as_ref().expect("pillow ran");
+    let mut cells: Vec<(u32, BezierOperator)> = e
+        .world()
+        .query::<(&BezierCell, &BezierOperator)>()
+        .iter()
+        .map(|(c, op)| (c.order, op.clone()))
+        .collect();
+    cells.sort_by_key(|c| c.0);
+    let views: Vec<SplineCell<'_>> = cells
+        .iter()
+        .map(|(_, op)| SplineCell {
+            functions: &op.functions,
+            operator: &op.operator,
+        })
+        .collect();
+    let mut incident: Vec<Vec<(u32, u32)>> = vec![Vec::new(); model.control_index.len()];
+    for (i, v) in views.iter().enumerate() {
+        for (r, &f) in v.functions.iter().enumerate() {
+            incident[f as usize].push((i as u32, r as u32));
+        }
+    }
+    let movable: Vec<bool> = model
+        .control_index
+        .iter()
+        .map(|&i| qm.charts[i as usize].motion == tsolid::quality::NodeMotion::Free)
+        .collect();
+    let start = res.spline_fit.as_ref().expect("fit").control.clone();
+    let net = ControlNet {
+        topology: &qm.topology,
+        net_index: &model.control_index,
+        floor: 0.1,
+    };
+    let step = net.shortest_edges(&start);
+    let mut control = start.clone();
+    let dir = DVec3::new(1.0, 0.5, -0.3).normalize();
+    let mut pushed = 0;
+    for (a, c) in control.iter_mut().enumerate() {
+        if movable[a] && a % 5 == 0 {
+            *c += 3.0 * step[a] * dir;
+            pushed += 1;
+        }
+    }
+    assert!(pushed > 10);
+    let folded = control.clone();
+    let weights = vec![1.0; control.len()];
+    let gauss_negative = |control: &[DVec3]| {
+        cells
+            .iter()
+            .filter(|(_, op)| {
+                let rows: Vec<DVec3> = op.functions.iter().map(|&f| control[f as usize]).collect();
+                let w = vec![1.0; rows.len()];
+                let b = tsolid::bezier::RationalBezier::from_extraction(&op.operator, &w, &rows)
+                    .expect("valid element");
+                tsolid::bezier::jacobian::gauss_scaled_jacobians(&b)
+                    .iter()
+                    .any(|&v| v < 0.0 || v.is_nan())
+            })
+            .count()
+    };
+    let before = gauss_negative(&control);
+    let out = untangle_control_points(
+        &views,
+        &weights,
+        &mut control,
+        &movable,
+        &incident,
+        Some(net),
+        &SplineUntangle {
+            max_rounds: 50,
+            iterations: 10,
+            theta: 0.1,
+            target: 0.2,
+            patience: 10,
+            net_weight: 0.0,
+        },
+    );
+    eprintln!("untangling a folded duck spline: {out:?}, Gauss-negative before {before}");
+    assert!(
+        before > 0 && out.negative_before as usize >= before,
+        "{out:?}"
+    );
+    assert_eq!(out.negative_after, 0, "{out:?}");
+    assert!(out.rounds > 0 && out.moving > 0, "{out:?}");
+    assert_eq!(gauss_negative(&control), 0);
+    for a in 0..control.len() {
+        if !movable[a] {
+            assert_eq!(control[a], folded[a], "fixed control point {a} moved");
+        }
+    }
+    // Same input, same result (the energy is summed in element order).
+    let mut again = folded.clone();
+    let out2 = untangle_control_points(
+        &views,
+        &weights,
+        &mut again,
+        &movable,
+        &incident,
+        Some(net),
+        &SplineUntangle {
+            max_rounds: 50,
+            iterations: 10,
+            theta: 0.1,
+            target: 0.2,
+            patience: 10,
+            net_weight: 0.0,
+        },
+    );
+    assert_eq!(out, out2);
+    assert_eq!(again, control);
 }

@@ -10,6 +10,7 @@ pub mod element;
 pub mod fidelity;
 pub mod jacobian;
 pub mod optimize;
+pub mod untangle;
 pub mod vtk;
 pub mod vtk_order;
 

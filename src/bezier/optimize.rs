@@ -40,9 +40,15 @@
 //! can reach within the trust box never bind and are left out of the LP (the acceptance test
 //! checks every sample).
 //!
-//! Samples per Bézier element: the 8 Gauss points of the 2-point rule (Table 1's measure) and
-//! the 8 points of the outermost abscissae of the 4-point rule (0.069, 0.931), which watch
-//! the corners.
+//! Before the sweeps, the global untangling of [`super::untangle`] moves the interior
+//! control points near the poor elements jointly (config `spline.untangle_*`); the LP
+//! sweeps start from where it left them.
+//!
+//! Samples per Bézier element (24): the 8 Gauss points of the 2-point rule (Table 1's
+//! measure), the 8 points of the outermost abscissae of the 4-point rule (0.069, 0.931), and
+//! 8 points at 0.002 / 0.998 near the corners, where the certificate found the inversions the
+//! inner samples miss (duck_319 after the untangling: 52 proven-inverted elements with the
+//! first 16 samples, 8 with all 24).
 
 use glam::{DMat3, DVec3};
 
@@ -75,6 +81,9 @@ pub struct FitConfig {
     pub max_shrinks: u32,
     /// Minimum improvement of the local worst for a move to be kept.
     pub min_gain: f64,
+    /// The global untangling before the LP sweeps ([`super::untangle`]; `max_rounds` 0
+    /// disables it).
+    pub untangle: super::untangle::SplineUntangle,
 }
 
 /// What the optimisation did (report section `bezier.optimize`).
@@ -104,6 +113,10 @@ pub struct FitReport {
     /// Worst virtual-hex corner scaled Jacobian of the control net after (`+∞` without a
     /// net).
     pub net_worst_after: f64,
+    /// Rounds of the global untangling ([`super::untangle`]).
+    pub untangle_rounds: u32,
+    /// Elements with a negative sample after the untangling, before the LP sweeps.
+    pub untangle_negative_after: u64,
 }
 
 /// The control net the guard watches: its virtual-hex topology, the map from spline node to
@@ -136,8 +149,8 @@ const PATIENCE: u32 = 3;
 /// Smallest rise of the worst value that counts as progress.
 const PROGRESS: f64 = 1e-3;
 
-/// Incident (element, node) gradient sets kept between visits (16 vectors each, 384 bytes:
-/// at most ≈ 190 MB).
+/// Incident (element, node) gradient sets kept between visits (24 vectors each, 576 bytes:
+/// at most ≈ 290 MB).
 const CACHE_ENTRIES: usize = 500_000;
 
 /// One sample a node influences: its index in the node's incident samples, the gradient of
@@ -195,14 +208,16 @@ impl ControlNet<'_> {
 }
 
 /// Number of samples per element.
-const NS: usize = 16;
+pub(super) const NS: usize = 24;
 
-/// Sample abscissae per axis: 2-point Gauss–Legendre, then the outer 4-point points.
+/// Sample abscissae per axis: 2-point Gauss–Legendre, the outer 4-point points, then points
+/// near the corners.
 fn samples() -> [DVec3; NS] {
     let g2 = [0.211_324_865_405_187_1, 0.788_675_134_594_812_9];
     let g4 = [0.069_431_844_202_973_71, 0.930_568_155_797_026_3];
+    let near = [0.002, 0.998];
     let mut out = [DVec3::ZERO; NS];
-    for (t, set) in [g2, g4].iter().enumerate() {
+    for (t, set) in [g2, g4, near].iter().enumerate() {
         for k in 0..2 {
             for j in 0..2 {
                 for i in 0..2 {
@@ -215,12 +230,12 @@ fn samples() -> [DVec3; NS] {
 }
 
 /// Bernstein values and gradients of the 64 tricubic functions at the samples.
-struct Table {
+pub(super) struct Table {
     value: Vec<[f64; 64]>,
     grad: Vec<[[f64; 64]; 3]>,
 }
 
-fn table() -> Table {
+pub(super) fn table() -> Table {
     let mut value = Vec::with_capacity(NS);
     let mut grad = Vec::with_capacity(NS);
     for s in samples() {
@@ -245,7 +260,7 @@ fn table() -> Table {
 }
 
 /// Value and gradient of one operator row at sample `q`.
-fn row_at(t: &Table, row: &[f64], q: usize) -> (f64, DVec3) {
+pub(super) fn row_at(t: &Table, row: &[f64], q: usize) -> (f64, DVec3) {
     let (v, g) = (&t.value[q], &t.grad[q]);
     let (mut n, mut d) = (0.0, [0.0; 3]);
     for j in 0..64 {
@@ -262,13 +277,13 @@ fn row_at(t: &Table, row: &[f64], q: usize) -> (f64, DVec3) {
 
 /// Per element and sample: weight W, its gradient, and the Jacobian matrix.
 #[derive(Debug, Clone, Copy)]
-struct Sample {
-    w: f64,
-    dw: DVec3,
-    j: DMat3,
+pub(super) struct Sample {
+    pub(super) w: f64,
+    pub(super) dw: DVec3,
+    pub(super) j: DMat3,
 }
 
-fn element_samples(
+pub(super) fn element_samples(
     t: &Table,
     cell: &SplineCell<'_>,
     weights: &[f64],
@@ -350,9 +365,25 @@ pub fn optimize_control_points(
             }
         }
     }
+    // Global untangling first (module docs of `super::untangle`); the LP starts from there.
+    let untangled = super::untangle::untangle_control_points(
+        cells,
+        weights,
+        control,
+        movable,
+        &incident,
+        net,
+        &cfg.untangle,
+    );
+    report.untangle_rounds = untangled.rounds;
+    report.untangle_negative_after = untangled.negative_after;
+    if untangled.rounds > 0 {
+        data = par::map(cells, |c| element_samples(&t, c, weights, control));
+        worst = data.iter().map(sample_worst).collect();
+    }
     // The control net in its own order (the guard's positions).
     let mut net_pos: Vec<DVec3> = net.as_ref().map_or(Vec::new(), |n| n.positions(control));
-    let mut moved = vec![false; control.len()];
+    let mut moved: Vec<bool> = control.iter().zip(&start).map(|(c, s)| c != s).collect();
     // Skip bookkeeping: a counter of accepted moves, the count at which each element last
     // changed, and the count at which each node last failed.
     let mut epoch = 0u64;
@@ -618,6 +649,14 @@ mod tests {
             trust_box: 0.25,
             max_shrinks: 4,
             min_gain: 1e-9,
+            untangle: crate::bezier::untangle::SplineUntangle {
+                max_rounds: 0,
+                iterations: 30,
+                theta: 0.1,
+                target: 0.2,
+                patience: 10,
+                net_weight: 0.0,
+            },
         }
     }
 

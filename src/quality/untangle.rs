@@ -240,7 +240,7 @@ fn chi(d: f64, eps: f64) -> (f64, f64) {
 
 /// Reference edge lengths of every virtual hex: per axis, the mean length of its 4 edges
 /// along that axis at `pos` (floored to a tiny positive value).
-fn reference_sizes(topo: &QualityTopology, pos: &[DVec3]) -> Vec<[f64; 3]> {
+pub(crate) fn reference_sizes(topo: &QualityTopology, pos: &[DVec3]) -> Vec<[f64; 3]> {
     par::map_range(topo.vhex.len(), |v| {
         let p = topo.vhex.positions(v, pos);
         let mut sum = [0.0; 3];
@@ -255,29 +255,58 @@ fn reference_sizes(topo: &QualityTopology, pos: &[DVec3]) -> Vec<[f64; 3]> {
     })
 }
 
+/// The energy `E(J)` of one normalised Jacobian (columns `j`, module docs), its gradient
+/// with respect to the three columns, and `det J`.
+pub(crate) fn jacobian_energy(j: &[DVec3; 3], eps: f64, theta: f64) -> (f64, [DVec3; 3], f64) {
+    let k = [j[1].cross(j[2]), j[2].cross(j[0]), j[0].cross(j[1])];
+    let det = j[0].dot(k[0]);
+    let (x, xd) = chi(det, eps);
+    let x23 = x.cbrt().powi(2);
+    let fro = j[0].length_squared() + j[1].length_squared() + j[2].length_squared();
+    let f = fro / x23;
+    let g = (1.0 + det * det) / x;
+    // dE/dJ = (1−θ)(2J/χ^{2/3} − (2/3) f χ'/χ K) + θ (2 det K − g χ' K)/χ.
+    let kf = (1.0 - theta) * (-(2.0 / 3.0) * f * xd / x) + theta * (2.0 * det - g * xd) / x;
+    let dj = std::array::from_fn(|i| (1.0 - theta) * 2.0 * j[i] / x23 + kf * k[i]);
+    ((1.0 - theta) * f + theta * g, dj, det)
+}
+
+/// The paper's ε update after a round (module docs): energy `e` at the end and `e_prev` at
+/// the start of the round, `robust` the determinant that drives ε.
+pub(crate) fn next_eps(e: f64, e_prev: f64, robust: f64, eps: f64) -> f64 {
+    let sigma = (1.0 - e / e_prev).max(0.1);
+    let mu = (1.0 - sigma) * chi(robust, eps).0;
+    if robust < mu {
+        2.0 * (mu * (mu - robust)).sqrt()
+    } else {
+        1e-10
+    }
+}
+
+/// The initial ε for the smallest determinant `dmin` (module docs).
+pub(crate) fn initial_eps(dmin: f64) -> f64 {
+    (1e-12 + 0.04 * dmin.min(0.0).powi(2)).sqrt()
+}
+
 /// Energy of one virtual hex and its gradient with respect to its 8 corner positions; also
 /// the smallest normalised corner determinant.
-fn vhex_energy(p: &[DVec3; 8], h: [f64; 3], eps: f64, theta: f64) -> (f64, [DVec3; 8], f64) {
+pub(crate) fn vhex_energy(
+    p: &[DVec3; 8],
+    h: [f64; 3],
+    eps: f64,
+    theta: f64,
+) -> (f64, [DVec3; 8], f64) {
     let mut e_sum = 0.0;
     let mut grad = [DVec3::ZERO; 8];
     let mut dmin = f64::INFINITY;
     for (c, nb) in CORNER_NEIGHBOURS.iter().enumerate() {
         let hs = CORNER_EDGE_AXIS[c].map(|a| h[a]);
         let j: [DVec3; 3] = std::array::from_fn(|i| (p[nb[i] as usize] - p[c]) / hs[i]);
-        let k = [j[1].cross(j[2]), j[2].cross(j[0]), j[0].cross(j[1])];
-        let det = j[0].dot(k[0]);
+        let (e, dj, det) = jacobian_energy(&j, eps, theta);
         dmin = dmin.min(det);
-        let (x, xd) = chi(det, eps);
-        let x23 = x.cbrt().powi(2);
-        let fro = j[0].length_squared() + j[1].length_squared() + j[2].length_squared();
-        let f = fro / x23;
-        let g = (1.0 + det * det) / x;
-        e_sum += (1.0 - theta) * f + theta * g;
-        // dE/dJ = (1−θ)(2J/χ^{2/3} − (2/3) f χ'/χ K) + θ (2 det K − g χ' K)/χ.
-        let kf = (1.0 - theta) * (-(2.0 / 3.0) * f * xd / x) + theta * (2.0 * det - g * xd) / x;
+        e_sum += e;
         for i in 0..3 {
-            let dj = (1.0 - theta) * 2.0 * j[i] / x23 + kf * k[i];
-            let de = dj / hs[i];
+            let de = dj[i] / hs[i];
             grad[nb[i] as usize] += de;
             grad[c] -= de;
         }
@@ -584,7 +613,7 @@ pub fn untangle_with_progress<C: NodeConstraint + ?Sized>(
     problem.select(&[], None, 0.0);
     let mut work = pos.to_vec();
     let (_, mut dmin) = problem.eval(&work, 1.0, None);
-    let mut eps = (1e-12 + 0.04 * dmin.min(0.0).powi(2)).sqrt();
+    let mut eps = initial_eps(dmin);
     let lb = LbfgsConfig {
         max_iterations: cfg.iterations,
         ..LbfgsConfig::default()
@@ -676,13 +705,7 @@ pub fn untangle_with_progress<C: NodeConstraint + ?Sized>(
             }
             polishing = Some(left - 1);
         }
-        let sigma = (1.0 - e / e_prev).max(0.1);
-        let mu = (1.0 - sigma) * chi(robust, eps).0;
-        eps = if robust < mu {
-            2.0 * (mu * (mu - robust)).sqrt()
-        } else {
-            1e-10
-        };
+        eps = next_eps(e, e_prev, robust, eps);
         if dmin > 0.0 && (e_prev - e).abs() <= cfg.tolerance * e.abs() {
             break;
         }
