@@ -110,7 +110,7 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
         ctx.res.input_mesh.diagonal(),
         &fit,
     );
-    if report.moves > 0 {
+    if report.moved_nodes > 0 {
         // The rational Bézier form of the moved control points (the operators are unchanged).
         let geometry = par::map(&extraction.elements, |b| {
             let rows: Vec<DVec3> = b.functions.iter().map(|&f| control[f as usize]).collect();

@@ -76,7 +76,7 @@ fn spline_stages_agree_with_the_tmesh_and_with_each_other() {
     eprintln!("control-point optimisation: {r:?}");
     assert!(r.worst_after >= r.worst_before, "{r:?}");
     assert!(r.negative_after <= r.negative_before, "{r:?}");
-    assert_eq!(r.moved_nodes == 0, r.moves == 0);
+    assert!(r.moves == 0 || r.moved_nodes > 0, "{r:?}");
     let moved = control.iter().zip(&tmesh).filter(|(a, b)| a != b).count();
     assert_eq!(moved as u64, r.moved_nodes, "{r:?}");
     // Without the global untangling (no negative sample here: it does not run), the LP
