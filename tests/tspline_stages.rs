@@ -376,3 +376,50 @@ fn the_spline_untangling_repairs_folded_interior_control_points() {
     assert_eq!(out, out2);
     assert_eq!(again, control);
 }
+
+/// The paper's Egea at the defaults with the spline on: the control-point optimisation
+/// (global untangling, then the LP) leaves every Bézier element certified positive with a
+/// Gauss-point worst of at least 0.2 (the goal of issue #7; the T-mesh nodes as control
+/// points give 14 elements not certified and −0.56 at a sample), and the stored Bézier
+/// geometry is the operator applied to the moved control points (it once kept the T-mesh's
+/// when only the untangler had moved them).
+#[test]
+fn egea_spline_is_certified_positive_at_the_defaults() {
+    let mut c = Config::paper_defaults();
+    c.spline.enabled = true;
+    let mut e = Engine::new(common::load("paper/egea_4500.obj"), c).expect("valid config");
+    e.run().expect("pipeline runs");
+    let res = e.resources();
+    let fit = res.spline_fit.as_ref().expect("extract_bezier ran");
+    let r = fit.report;
+    eprintln!("egea_4500 control-point optimisation: {r:?}");
+    assert!(r.negative_before > 0, "{r:?}");
+    assert!(r.untangle_rounds >= 1 && r.moved_nodes > 0, "{r:?}");
+    assert_eq!(r.untangle_negative_after, 0, "{r:?}");
+    let report = res.bezier_report.as_ref().expect("certified");
+    assert_eq!(report.negative, 0, "{report:?}");
+    assert_eq!(report.certified_positive, report.elements, "{report:?}");
+    assert!(report.worst >= 0.2, "{}", report.worst);
+    // The Gauss points are among the optimiser's samples.
+    assert!(
+        report.worst >= r.worst_after - 1e-12,
+        "{} {r:?}",
+        report.worst
+    );
+    let mut n = 0;
+    for (op, geo) in e
+        .world()
+        .query::<(&BezierOperator, &BezierGeometry)>()
+        .iter()
+    {
+        n += 1;
+        for j in 0..64 {
+            let mut p = DVec3::ZERO;
+            for (row, &f) in op.functions.iter().enumerate() {
+                p += op.operator[64 * row + j] * fit.control[f as usize];
+            }
+            assert!((p - geo.weighted_points[j]).length() <= 1e-10 * p.length().max(1.0));
+        }
+    }
+    assert_eq!(n, report.elements);
+}
