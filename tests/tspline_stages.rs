@@ -326,6 +326,14 @@ fn the_spline_untangling_repairs_folded_interior_control_points() {
             .count()
     };
     let before = gauss_negative(&control);
+    let settings = SplineUntangle {
+        max_rounds: 50,
+        iterations: 10,
+        theta: 0.1,
+        target: 0.2,
+        patience: 10,
+        net_weight: 0.0,
+    };
     let out = untangle_control_points(
         &views,
         &weights,
@@ -333,14 +341,7 @@ fn the_spline_untangling_repairs_folded_interior_control_points() {
         &movable,
         &incident,
         Some(net),
-        &SplineUntangle {
-            max_rounds: 50,
-            iterations: 10,
-            theta: 0.1,
-            target: 0.2,
-            patience: 10,
-            net_weight: 0.0,
-        },
+        &settings,
     );
     eprintln!("untangling a folded duck spline: {out:?}, Gauss-negative before {before}");
     assert!(
@@ -364,14 +365,7 @@ fn the_spline_untangling_repairs_folded_interior_control_points() {
         &movable,
         &incident,
         Some(net),
-        &SplineUntangle {
-            max_rounds: 50,
-            iterations: 10,
-            theta: 0.1,
-            target: 0.2,
-            patience: 10,
-            net_weight: 0.0,
-        },
+        &settings,
     );
     assert_eq!(out, out2);
     assert_eq!(again, control);

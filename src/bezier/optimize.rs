@@ -312,7 +312,7 @@ pub(super) fn element_samples(
     })
 }
 
-fn sample_worst(s: &[Sample; NS]) -> f64 {
+pub(super) fn sample_worst(s: &[Sample; NS]) -> f64 {
     s.iter()
         .map(|s| scaled_jacobian(s.j))
         .fold(f64::INFINITY, f64::min)
@@ -366,12 +366,17 @@ pub fn optimize_control_points(
         }
     }
     // Global untangling first (module docs of `super::untangle`); the LP starts from there.
-    let untangled = super::untangle::untangle_control_points(
-        cells,
-        weights,
+    let untangled = super::untangle::untangle_samples(
+        &super::untangle::SplineProblem {
+            cells,
+            weights,
+            movable,
+            incident: &incident,
+            table: &t,
+            data: &data,
+            worst: &worst,
+        },
         control,
-        movable,
-        &incident,
         net,
         &cfg.untangle,
     );
@@ -397,22 +402,10 @@ pub fn optimize_control_points(
     let mut best = (report.worst_before, usize::MAX);
     let mut stalled = 0u32;
     for _ in 0..cfg.max_sweeps {
-        let mut candidates: Vec<u32> = Vec::new();
-        for (e, c) in cells.iter().enumerate() {
-            if worst[e] < cfg.target || worst[e].is_nan() {
-                candidates.extend(
-                    c.functions
-                        .iter()
-                        .copied()
-                        .filter(|&f| movable.get(f as usize).copied().unwrap_or(false)),
-                );
-            }
-        }
+        let candidates = movable_functions_below(cells, &worst, movable, cfg.target);
         if candidates.is_empty() {
             break;
         }
-        candidates.sort_unstable();
-        candidates.dedup();
         report.sweeps += 1;
         let mut moves_this_sweep = 0u64;
         for &a in &candidates {
@@ -619,18 +612,42 @@ pub fn optimize_control_points(
     report
 }
 
+/// The movable functions of every element whose worst sample is below `target` (or NaN),
+/// ascending and distinct: the nodes both phases of the optimisation work on.
+pub(super) fn movable_functions_below(
+    cells: &[SplineCell<'_>],
+    worst: &[f64],
+    movable: &[bool],
+    target: f64,
+) -> Vec<u32> {
+    let mut out: Vec<u32> = Vec::new();
+    for (c, &w) in cells.iter().zip(worst) {
+        if w < target || w.is_nan() {
+            out.extend(
+                c.functions
+                    .iter()
+                    .copied()
+                    .filter(|&f| movable.get(f as usize).copied().unwrap_or(false)),
+            );
+        }
+    }
+    out.sort_unstable();
+    out.dedup();
+    out
+}
+
 /// `d gᵀ`: column k is `d · g_k`.
 fn outer(d: DVec3, g: DVec3) -> DMat3 {
     DMat3::from_cols(d * g.x, d * g.y, d * g.z)
 }
 
 #[cfg(test)]
-mod tests {
+pub(super) mod tests {
     use super::*;
 
     /// One tricubic Bézier element whose 64 functions are its Bernstein polynomials (identity
     /// operator), control points on the uniform lattice of the unit cube.
-    fn lattice() -> (Vec<u32>, Vec<f64>, Vec<DVec3>) {
+    pub(in crate::bezier) fn lattice() -> (Vec<u32>, Vec<f64>, Vec<DVec3>) {
         let functions: Vec<u32> = (0..64).collect();
         let mut operator = vec![0.0; 64 * 64];
         for i in 0..64 {
@@ -640,6 +657,13 @@ mod tests {
             .map(|n| DVec3::new((n % 4) as f64, ((n / 4) % 4) as f64, (n / 16) as f64) / 3.0)
             .collect();
         (functions, operator, control)
+    }
+
+    /// Whether lattice point `n` is one of the element's 8 corners.
+    pub(in crate::bezier) fn corner(n: usize) -> bool {
+        [n % 4, (n / 4) % 4, n / 16]
+            .iter()
+            .all(|&c| c == 0 || c == 3)
     }
 
     fn config() -> FitConfig {
@@ -664,11 +688,6 @@ mod tests {
     fn a_folded_element_is_untangled_by_its_movable_control_points() {
         let (functions, operator, mut control) = lattice();
         // The 8 corner points stay; the rest may move.
-        let corner = |n: usize| {
-            [n % 4, (n / 4) % 4, n / 16]
-                .iter()
-                .all(|&c| c == 0 || c == 3)
-        };
         // Pull the edge point next to corner 0 back through the corner: the element folds
         // there (dx/dξ ≈ 3(P₁ − P₀) < 0).
         control[1].x = -0.6;

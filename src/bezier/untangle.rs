@@ -29,11 +29,14 @@
 use glam::{DMat3, DVec3};
 
 use super::jacobian::scaled_jacobian;
-use super::optimize::{element_samples, row_at, table, ControlNet, SplineCell, NS};
+use super::optimize::{
+    element_samples, movable_functions_below, row_at, sample_worst, table, ControlNet, Sample,
+    SplineCell, Table, NS,
+};
 use crate::math::lbfgs::{self, LbfgsConfig};
 use crate::par;
 use crate::quality::untangle::{
-    initial_eps, jacobian_energy, next_eps, reference_sizes, vhex_energy,
+    initial_eps, jacobian_energy, next_eps, reference_sizes, robust_det, vhex_energy, MIN_ASPECT,
 };
 
 /// Parameters.
@@ -72,15 +75,9 @@ pub struct UntangleOutcome {
     pub negative_after: u64,
 }
 
-/// Smallest reference length as a fraction of the longest of the same element.
-const MIN_ASPECT: f64 = 0.1;
-
 /// Rows whose largest basis gradient is below this fraction of the element's largest are
 /// left out of the energy.
 const PRUNE: f64 = 2e-2;
-
-/// ε follows the `⌊n⁻/ROBUST_DIVISOR⌋`-th smallest element minimum (as the T-mesh's).
-const ROBUST_DIVISOR: usize = 30;
 
 /// One active element: the dof blocks of its moving rows, their basis gradients at the
 /// samples (sample-major, `NS × blocks.len()`, in f32: the energy only steers the search,
@@ -164,14 +161,47 @@ pub fn untangle_control_points(
 ) -> UntangleOutcome {
     let t = table();
     let data = par::map(cells, |c| element_samples(&t, c, weights, control));
-    let worst: Vec<f64> = data
-        .iter()
-        .map(|s| {
-            s.iter()
-                .map(|s| scaled_jacobian(s.j))
-                .fold(f64::INFINITY, f64::min)
-        })
-        .collect();
+    let worst: Vec<f64> = data.iter().map(sample_worst).collect();
+    let problem = SplineProblem {
+        cells,
+        weights,
+        movable,
+        incident,
+        table: &t,
+        data: &data,
+        worst: &worst,
+    };
+    untangle_samples(&problem, control, net, cfg)
+}
+
+/// What [`untangle_samples`] works on: the elements, the per-element sample data and worst
+/// sample at the current control points (the caller has them already).
+pub(super) struct SplineProblem<'a> {
+    pub(super) cells: &'a [SplineCell<'a>],
+    pub(super) weights: &'a [f64],
+    pub(super) movable: &'a [bool],
+    pub(super) incident: &'a [Vec<(u32, u32)>],
+    pub(super) table: &'a Table,
+    pub(super) data: &'a [[Sample; NS]],
+    pub(super) worst: &'a [f64],
+}
+
+/// [`untangle_control_points`] from sample data computed at `control`.
+pub(super) fn untangle_samples(
+    p: &SplineProblem<'_>,
+    control: &mut [DVec3],
+    net: Option<ControlNet<'_>>,
+    cfg: &SplineUntangle,
+) -> UntangleOutcome {
+    let SplineProblem {
+        cells,
+        weights,
+        movable,
+        incident,
+        table: t,
+        data,
+        worst,
+    } = *p;
     let negative = |w: f64| w < 0.0 || w.is_nan();
     let mut out = UntangleOutcome {
         negative_before: worst.iter().filter(|&&w| negative(w)).count() as u64,
@@ -182,19 +212,7 @@ pub fn untangle_control_points(
         return out;
     }
     // Moving functions and their dof blocks.
-    let mut moving: Vec<u32> = Vec::new();
-    for (e, c) in cells.iter().enumerate() {
-        if worst[e] < cfg.target || worst[e].is_nan() {
-            moving.extend(
-                c.functions
-                    .iter()
-                    .copied()
-                    .filter(|&f| movable.get(f as usize).copied().unwrap_or(false)),
-            );
-        }
-    }
-    moving.sort_unstable();
-    moving.dedup();
+    let moving = movable_functions_below(cells, worst, movable, cfg.target);
     if moving.is_empty() {
         return out;
     }
@@ -220,7 +238,7 @@ pub fn untangle_control_points(
                 let row = &cell.operator[64 * r..64 * r + 64];
                 let wf = weights[f as usize];
                 let g: [DVec3; NS] = std::array::from_fn(|q| {
-                    let (n, g) = row_at(&t, row, q);
+                    let (n, g) = row_at(t, row, q);
                     let s = &d[q];
                     wf * (g * s.w - n * s.dw) / (s.w * s.w)
                 });
@@ -330,13 +348,7 @@ pub fn untangle_control_points(
             net_neg += u64::from(t.2 <= 0.0 || t.2.is_nan());
             dets.push(t.2);
         }
-        let k = (neg + net_neg) as usize / ROBUST_DIVISOR;
-        let robust = if k == 0 {
-            dmin
-        } else {
-            let k = k.min(dets.len() - 1);
-            *dets.select_nth_unstable_by(k, f64::total_cmp).1
-        };
+        let robust = robust_det(dmin, (neg + net_neg) as usize, || dets);
         if let Some(g) = g {
             g.iter_mut().for_each(|v| *v = 0.0);
             for (a, t) in active.iter().zip(&terms) {
@@ -407,27 +419,8 @@ pub fn untangle_control_points(
 
 #[cfg(test)]
 mod tests {
+    use super::super::optimize::tests::{corner, lattice};
     use super::*;
-
-    /// One tricubic Bézier element whose 64 functions are its Bernstein polynomials (identity
-    /// operator), control points on the uniform lattice of the unit cube.
-    fn lattice() -> (Vec<u32>, Vec<f64>, Vec<DVec3>) {
-        let functions: Vec<u32> = (0..64).collect();
-        let mut operator = vec![0.0; 64 * 64];
-        for i in 0..64 {
-            operator[65 * i] = 1.0;
-        }
-        let control = (0..64)
-            .map(|n| DVec3::new((n % 4) as f64, ((n / 4) % 4) as f64, (n / 16) as f64) / 3.0)
-            .collect();
-        (functions, operator, control)
-    }
-
-    fn corner(n: usize) -> bool {
-        [n % 4, (n / 4) % 4, n / 16]
-            .iter()
-            .all(|&c| c == 0 || c == 3)
-    }
 
     fn settings() -> SplineUntangle {
         SplineUntangle {

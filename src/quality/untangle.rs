@@ -218,7 +218,7 @@ const CORNER_EDGE_AXIS: [[usize; 3]; 8] = {
 /// Smallest reference edge length as a fraction of the longest of the same virtual hex: a
 /// pillow hex (κ = 0.4) split in half is 0.2 thick; an axis collapsed by the harmonic map must
 /// not become the reference (the normalised Jacobian would be unbounded).
-const MIN_ASPECT: f64 = 0.1;
+pub(crate) const MIN_ASPECT: f64 = 0.1;
 
 /// Polishing rounds move the neighbourhood of virtual hexes at or below this scaled Jacobian.
 const POLISH_BELOW: f64 = 0.2;
@@ -226,6 +226,22 @@ const POLISH_BELOW: f64 = 0.2;
 /// ε follows the `⌊n⁻/ROBUST_DIVISOR⌋`-th smallest virtual-hex determinant
 /// ([`Problem::eval_with`]).
 const ROBUST_DIVISOR: usize = 30;
+
+/// The determinant that drives ε: the `⌊negative/ROBUST_DIVISOR⌋`-th smallest of `dets`
+/// (built only when that is not the minimum `dmin` itself), so a few hopeless terms cannot
+/// hold ε, and with it the untangling pressure, at their level.
+pub(crate) fn robust_det(dmin: f64, negative: usize, dets: impl FnOnce() -> Vec<f64>) -> f64 {
+    let k = negative / ROBUST_DIVISOR;
+    if k == 0 {
+        return dmin;
+    }
+    let mut dets = dets();
+    if dets.is_empty() {
+        return dmin;
+    }
+    let k = k.min(dets.len() - 1);
+    *dets.select_nth_unstable_by(k, f64::total_cmp).1
+}
 
 /// χ(D, ε) and dχ/dD (module docs), in the cancellation-free form for D ≤ 0.
 fn chi(d: f64, eps: f64) -> (f64, f64) {
@@ -506,19 +522,12 @@ impl Problem<'_> {
             e += t.0;
             dmin = dmin.min(t.2);
         }
-        let k = if robust {
-            terms.iter().filter(|t| t.2 <= 0.0).count() / ROBUST_DIVISOR
+        let negative = if robust {
+            terms.iter().filter(|t| t.2 <= 0.0).count()
         } else {
             0
         };
-        // k = 0 selects the minimum itself.
-        let robust = if k == 0 {
-            dmin
-        } else {
-            let mut dets: Vec<f64> = terms.iter().map(|t| t.2).collect();
-            let k = k.min(dets.len() - 1);
-            *dets.select_nth_unstable_by(k, f64::total_cmp).1
-        };
+        let robust = robust_det(dmin, negative, || terms.iter().map(|t| t.2).collect());
         if let Some(g) = g {
             // Sequential scatter in virtual-hex order: deterministic.
             let mut node_grad = vec![DVec3::ZERO; self.topo.n_nodes];
