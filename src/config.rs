@@ -112,6 +112,23 @@ pub struct SplineConfig {
     /// leaves 8 instead of 2 Bézier elements proven inverted between the samples. Range
     /// [0, 100].
     pub untangle_net_weight: f64,
+    /// Iterations of the boundary fitting that runs before the control-point optimisation
+    /// ([`crate::bezier::fit_boundary`]): the boundary control points move so that the
+    /// spline's boundary surface lies on the input mesh (least squares against the nearest
+    /// mesh points of samples on every boundary face). Default 30; 0 = the paper's boundary
+    /// (control points on the surface, the spline smooths it). Range 0–10,000.
+    pub fit_iterations: u32,
+    /// Samples per side of every boundary face of a Bézier element for the fitting.
+    /// Default 4. Range 1–16.
+    pub fit_samples: u32,
+    /// The fitting stops once every sample is within this × the bounding-box diagonal of the
+    /// mesh. Default 1e-4. Range [0, 1].
+    pub fit_tolerance: f64,
+    /// Weight of the mesh → spline side of the fitting: every input vertex pulls the
+    /// boundary sample nearest to it, with this weight relative to one sample's pull towards
+    /// the mesh. Default 4 (measured on egea_4500: Hausdorff 6.2e-3 × diagonal with 1,
+    /// 5.2e-3 with 4, 5.0e-3 with 8; 6.8e-3 one-sided). Range [0, 100].
+    pub fit_vertex_weight: f64,
 }
 
 impl SplineConfig {
@@ -126,6 +143,20 @@ impl SplineConfig {
             untangle_rounds: 50,
             untangle_iterations: 10,
             untangle_net_weight: 0.0,
+            fit_iterations: 30,
+            fit_samples: 4,
+            fit_tolerance: 1e-4,
+            fit_vertex_weight: 4.0,
+        }
+    }
+
+    /// The boundary fitting's parameters.
+    pub fn boundary_fit(&self) -> crate::bezier::fit_boundary::BoundaryFit {
+        crate::bezier::fit_boundary::BoundaryFit {
+            iterations: self.fit_iterations,
+            samples: self.fit_samples as usize,
+            tolerance: self.fit_tolerance,
+            vertex_weight: self.fit_vertex_weight,
         }
     }
 
@@ -187,6 +218,34 @@ impl SplineConfig {
         check_range(
             "spline.untangle_net_weight",
             self.untangle_net_weight,
+            0.0,
+            100.0,
+            "a weight in [0, 100]",
+        )?;
+        check_range(
+            "spline.fit_iterations",
+            f64::from(self.fit_iterations),
+            0.0,
+            10_000.0,
+            "an integer in [0, 10000]",
+        )?;
+        check_range(
+            "spline.fit_samples",
+            f64::from(self.fit_samples),
+            1.0,
+            16.0,
+            "an integer in [1, 16]",
+        )?;
+        check_range(
+            "spline.fit_tolerance",
+            self.fit_tolerance,
+            0.0,
+            1.0,
+            "a distance in [0, 1] (relative to the bbox diagonal)",
+        )?;
+        check_range(
+            "spline.fit_vertex_weight",
+            self.fit_vertex_weight,
             0.0,
             100.0,
             "a weight in [0, 100]",

@@ -76,6 +76,10 @@ pub fn build(engine: &Engine, input: &InputInfo) -> Value {
                 "optimize".into(),
                 serde_json::to_value(fit.report).unwrap_or(Value::Null),
             );
+            map.insert(
+                "fit_boundary".into(),
+                serde_json::to_value(fit.boundary).unwrap_or(Value::Null),
+            );
         }
         root.insert("bezier".into(), value);
     }

@@ -19,8 +19,6 @@ use std::path::{Path, PathBuf};
 use serde::Serialize;
 use serde_json::{json, Value};
 
-use crate::bezier::RationalBezier;
-use crate::components::{BezierCell, BezierGeometry};
 use crate::config::{Config, ConfigError};
 use crate::engine::Engine;
 use crate::report::InputInfo;
@@ -136,13 +134,15 @@ pub struct Measured {
     /// relative to the bounding-box diagonal (report `tmesh.max_error`).
     pub tmesh_surface_error: f64,
     /// Sampled two-sided Hausdorff distance between the solid's boundary surface (the
-    /// zero-weight faces of the Bézier elements, [`BOUNDARY_SAMPLES`]² points each) and the
-    /// input mesh, relative to the bounding-box diagonal ([`crate::bezier::fidelity`]).
+    /// zero-weight faces of the Bézier elements, [`crate::bezier::fidelity::FIDELITY_SAMPLES`]²
+    /// points each) and the input mesh, relative to the bounding-box diagonal (report
+    /// `bezier.fidelity.hausdorff`).
     pub hausdorff: f64,
-    /// Mean distance from the boundary samples to the input mesh, relative to the diagonal.
+    /// Mean distance from the boundary samples to the input mesh, relative to the diagonal
+    /// (`bezier.fidelity.solid_to_mesh_mean`).
     pub mean_distance: f64,
     /// Solid volume (Σ over Bézier elements of ∫ det J, 4×4×4 Gauss) relative to the input
-    /// mesh's enclosed volume, minus 1.
+    /// mesh's enclosed volume, minus 1 (`bezier.fidelity.volume_error`).
     pub volume_error: f64,
     /// Seconds of every stage except `extract_bezier` and `certify_jacobians` (the paper's
     /// scope).
@@ -175,12 +175,6 @@ pub enum Table1Error {
         /// The missing result.
         what: &'static str,
     },
-    /// The boundary surface could not be sampled.
-    #[error("cannot sample the boundary surface")]
-    Boundary {
-        /// Why.
-        source: crate::bezier::BezierError,
-    },
 }
 
 impl Table1Error {
@@ -190,7 +184,7 @@ impl Table1Error {
         match self {
             Table1Error::MissingMesh { .. } => 1,
             Table1Error::Config(_) => 2,
-            Table1Error::NotComputed { .. } | Table1Error::Boundary { .. } => 3,
+            Table1Error::NotComputed { .. } => 3,
         }
     }
 }
@@ -207,19 +201,6 @@ impl Measured {
         let tspline = res.tspline.as_ref().ok_or(missing("T-spline"))?;
         let bezier = res.bezier_report.as_ref().ok_or(missing("Bézier report"))?;
         let tmesh = res.octree_report.as_ref().ok_or(missing("octree report"))?;
-        let elements = bezier_elements(engine);
-        let volume = elements_volume(&elements);
-        let samples = crate::bezier::fidelity::boundary_samples(&elements, BOUNDARY_SAMPLES)
-            .map_err(|source| Table1Error::Boundary { source })?;
-        let mesh = &res.input_mesh;
-        let distance = crate::bezier::fidelity::surface_distance(
-            &samples.points,
-            &samples.triangles,
-            &mesh.positions,
-            &mesh.triangles,
-        );
-        let diagonal = mesh.diagonal();
-        let mesh_volume = res.input_mesh.volume();
         let profile = engine.profile();
         let total = profile.total().as_secs_f64();
         let spline_only = [StageId::ExtractBezier, StageId::CertifyJacobians]
@@ -235,38 +216,14 @@ impl Measured {
             bezier_jacobian: [bezier.worst, bezier.best],
             certified_positive: bezier.certified_positive,
             tmesh_surface_error: tmesh.max_error,
-            hausdorff: distance.hausdorff() / diagonal,
-            mean_distance: distance.a_to_b_mean / diagonal,
-            volume_error: volume / mesh_volume - 1.0,
+            hausdorff: bezier.fidelity.hausdorff,
+            mean_distance: bezier.fidelity.solid_to_mesh_mean,
+            volume_error: bezier.fidelity.volume_error,
             seconds_paper_scope: total - spline_only,
             seconds_total: total,
             threads: profile.rows().map(|(_, s)| s.threads).max().unwrap_or(0),
         })
     }
-}
-
-/// Grid points per side on every boundary face for [`Measured::hausdorff`].
-pub const BOUNDARY_SAMPLES: usize = 5;
-
-/// The Bézier elements of a run, in extraction order.
-pub fn bezier_elements(engine: &Engine) -> Vec<RationalBezier> {
-    let mut cells: Vec<(u32, RationalBezier)> = engine
-        .world()
-        .query::<(&BezierCell, &BezierGeometry)>()
-        .iter()
-        .map(|(c, g)| (c.order, g.to_rational()))
-        .collect();
-    cells.sort_unstable_by_key(|c| c.0);
-    cells.into_iter().map(|c| c.1).collect()
-}
-
-/// Signed volume of the solid: Σ of [`crate::bezier::jacobian::volume`] over `elements`; 0
-/// when there are none. Deterministic (per-element values in parallel, summed sequentially
-/// in order).
-pub fn elements_volume(elements: &[RationalBezier]) -> f64 {
-    crate::par::map(elements, crate::bezier::jacobian::volume)
-        .iter()
-        .sum()
 }
 
 /// One row of the reproduced table: the paper's values and tsolid's (or why the run failed).

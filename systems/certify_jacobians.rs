@@ -1,18 +1,21 @@
 //! Jacobians of the Bézier elements (paper Eq. 10–12, Table 1; formats.md §4).
 //!
-//! Reads: `BEZIER`, config `jacobians`. Writes: `JACOBIANS` (`BezierQuality` on every Bézier
+//! Reads: `BEZIER`, `INPUT_MESH`, config `jacobians`. Writes: `JACOBIANS` (`BezierQuality` on every Bézier
 //! element, resource `bezier_report`). The scaled Jacobian at the 8 Gauss points (the number
 //! Table 1 reports), and beyond the paper a certificate that det J > 0 on the whole element
 //! from the Bernstein coefficients of the numerator of det J (degree 11 per direction), with
 //! de Casteljau subdivision up to `jacobians.certificate_depth` levels when inconclusive:
 //! certified positive, not certified, or proven inverted. Elements with a zero-weight face
-//! (the boundary convention, theory §2.4) have the common factor cancelled first.
+//! (the boundary convention, theory §2.4) have the common factor cancelled first. Then the
+//! boundary fidelity ([`crate::bezier::fidelity::fidelity`]): sampled two-sided distances
+//! between the solid's boundary and the input mesh, and the volume error.
 //! Cost: O(elements · 12³ coefficients · boxes), parallel per element (≈ 95% of it in the
 //! certificate).
 
 use hecs::Entity;
 
 use crate::access::Data;
+use crate::bezier::fidelity::{fidelity, Fidelity};
 use crate::bezier::jacobian::{certify, gauss_scaled_jacobians};
 use crate::bezier::{CertificateClass, RationalBezier};
 use crate::components::{BezierCell, BezierGeometry, BezierQuality};
@@ -21,12 +24,13 @@ use crate::error::StageError;
 use crate::par;
 use crate::resources::BezierReport;
 use crate::stage::{Ctx, Diagnostic, StageDesc, StageId, StageKind, StageReport};
+use crate::tspline::TSplineError;
 
 /// Descriptor.
 pub const DESC: StageDesc = StageDesc {
     id: StageId::CertifyJacobians,
     kind: StageKind::Numeric,
-    reads: Data::BEZIER,
+    reads: Data::BEZIER.union(Data::INPUT_MESH),
     writes: Data::JACOBIANS,
     summary: "Gauss-point scaled Jacobians and the det J > 0 certificate per Bézier element",
     config_changed: |a: &Config, b: &Config| a.jacobians != b.jacobians || a.spline != b.spline,
@@ -70,6 +74,7 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
         proven_inverted: 0,
         irregular_zone: cells.iter().filter(|c| c.2).count(),
         extraction: ctx.res.extraction_stats.unwrap_or_default(),
+        fidelity: Fidelity::default(),
     };
     for (cell, &(gauss, class)) in cells.iter().zip(&results) {
         report.worst = report.worst.min(gauss);
@@ -96,6 +101,16 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
                 what: "Bézier entity",
             })?;
     }
+    let mesh = &ctx.res.input_mesh;
+    let elements: Vec<RationalBezier> = cells.into_iter().map(|c| c.3).collect();
+    report.fidelity = fidelity(
+        &elements,
+        &mesh.positions,
+        &mesh.triangles,
+        mesh.diagonal(),
+        mesh.volume(),
+    )
+    .map_err(|source| TSplineError::Fidelity { source })?;
     let mut diagnostics = Vec::new();
     if report.proven_inverted > 0 || report.negative > 0 {
         diagnostics.push(Diagnostic::new(
@@ -107,7 +122,7 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
             ),
         ));
     }
-    let n = cells.len() as u64;
+    let n = elements.len() as u64;
     ctx.res.bezier_report = Some(report);
     Ok(StageReport {
         n_items: n,

@@ -1,6 +1,6 @@
 //! Gap-free Bézier extraction (paper §4.2, Eq. 7–9; theory note §3.3, §5).
 //!
-//! Reads: `TSPLINE`, `CONTROL_POINTS`, `PILLOW`, config `spline`. Writes: `BEZIER` (one entity
+//! Reads: `TSPLINE`, `CONTROL_POINTS`, `PILLOW`, `INPUT_MESH`, config `spline`. Writes: `BEZIER` (one entity
 //! per Bézier element with `BezierCell`, `BezierOperator`, `BezierGeometry`; resources
 //! `extraction_stats`, `spline_fit`). Per T-mesh
 //! element and Bézier box: one operator row per active function from its local knot vectors
@@ -8,7 +8,9 @@
 //! step at the irregular zone (theory §3.3: conflicting Bézier slots get one averaged column,
 //! in homogeneous form), so the basis is exactly C0 there and unchanged (C2) elsewhere; then
 //! w^b = Σ w_i M[i,·] and w^b P^b = Σ w_i M[i,·] C_i with weights 1 and control points = the
-//! optimised T-mesh nodes, after the control-point optimisation ([`crate::bezier::optimize`]:
+//! optimised T-mesh nodes, after the boundary fitting ([`crate::bezier::fit_boundary`],
+//! `spline.fit_iterations` > 0: the boundary copies move so that the boundary surface lies on
+//! the input mesh) and the control-point optimisation ([`crate::bezier::optimize`]:
 //! the global untangling of [`crate::bezier::untangle`], `spline.untangle_rounds` > 0, then
 //! the per-node LP sweeps, `spline.optimize_sweeps` > 0) has moved interior ones to raise the
 //! worst sample scaled Jacobian of the Bézier elements (boundary copies stay). A re-run
@@ -21,6 +23,7 @@ use glam::DVec3;
 use hecs::Entity;
 
 use crate::access::Data;
+use crate::bezier::fit_boundary::{fit_boundary, TargetMesh};
 use crate::bezier::optimize::{
     optimize_control_points, ControlNet, FitConfig, FitReport, SplineCell,
 };
@@ -33,7 +36,7 @@ use crate::quality::NodeMotion;
 use crate::resources::{QualityMesh, SplineFit, TSplineModel};
 use crate::stage::{Ctx, StageDesc, StageId, StageKind, StageReport};
 use crate::tspline::extract_with_progress;
-use crate::tspline::{Extraction, TSplineError};
+use crate::tspline::TSplineError;
 
 /// Descriptor.
 pub const DESC: StageDesc = StageDesc {
@@ -41,7 +44,8 @@ pub const DESC: StageDesc = StageDesc {
     kind: StageKind::Structural,
     reads: Data::TSPLINE
         .union(Data::CONTROL_POINTS)
-        .union(Data::PILLOW),
+        .union(Data::PILLOW)
+        .union(Data::INPUT_MESH),
     // A re-run replaces the Bézier entities, so it also clears their `BezierQuality`.
     writes: Data::BEZIER.union(Data::JACOBIANS),
     summary: "gap-free Bézier extraction: operators, rational Bézier points and weights",
@@ -99,18 +103,52 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
     let weights = vec![1.0; control.len()];
     let mut extraction = extract_with_progress(&model.topology, &control, &weights, ctx.progress)?;
     let mut control = control;
+    let movable: Vec<bool> = model
+        .control_index
+        .iter()
+        .map(|&i| {
+            qm.charts
+                .get(i as usize)
+                .is_some_and(|c| c.motion == NodeMotion::Free)
+        })
+        .collect();
+    let cells: Vec<SplineCell<'_>> = extraction
+        .elements
+        .iter()
+        .map(|b| SplineCell {
+            functions: &b.functions,
+            operator: &b.operator,
+        })
+        .collect();
+    let mesh = &ctx.res.input_mesh;
+    let diagonal = mesh.diagonal();
+    // The boundary first (boundary copies only), then the interior against it.
+    let boundary = fit_boundary(
+        &cells,
+        &weights,
+        &mut control,
+        &movable,
+        &TargetMesh {
+            positions: &mesh.positions,
+            triangles: &mesh.triangles,
+            diagonal,
+        },
+        &ctx.config.spline.boundary_fit(),
+    );
     let fit = ctx.config.spline.fit();
     let report = optimize(
-        model,
         qm,
-        &extraction,
+        model,
+        &cells,
+        &movable,
         &mut control,
         &weights,
         ctx.config.spline.optimize_net_floor,
-        ctx.res.input_mesh.diagonal(),
+        diagonal,
         &fit,
     );
-    if report.moved_nodes > 0 {
+    drop(cells);
+    if report.moved_nodes > 0 || boundary.fitted_points > 0 {
         // The rational Bézier form of the moved control points (the operators are unchanged).
         let geometry = par::map(&extraction.elements, |b| {
             let rows: Vec<DVec3> = b.functions.iter().map(|&f| control[f as usize]).collect();
@@ -144,7 +182,11 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
         )
     }));
     ctx.res.extraction_stats = Some(extraction.stats);
-    ctx.res.spline_fit = Some(SplineFit { control, report });
+    ctx.res.spline_fit = Some(SplineFit {
+        control,
+        report,
+        boundary,
+    });
     ctx.res.bezier_report = None;
     Ok(StageReport {
         n_items: n as u64,
@@ -153,37 +195,21 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
 }
 
 /// The control-point optimisation ([`crate::bezier::optimize`]) over the extracted elements:
-/// the free (interior) T-mesh nodes move, the boundary copies stay; each trust box is relative
-/// to the node's shortest control-net edge; the guard keeps every control-net corner at or
-/// above the smaller of its value and `net_floor`.
+/// the free (interior) T-mesh nodes (`movable`) move, the boundary copies stay; each trust
+/// box is relative to the node's shortest control-net edge; the guard keeps every
+/// control-net corner at or above the smaller of its value and `net_floor`.
 #[allow(clippy::too_many_arguments)]
 fn optimize(
-    model: &TSplineModel,
     qm: &QualityMesh,
-    extraction: &Extraction,
+    model: &TSplineModel,
+    cells: &[SplineCell<'_>],
+    movable: &[bool],
     control: &mut [DVec3],
     weights: &[f64],
     net_floor: f64,
     diagonal: f64,
     fit: &FitConfig,
 ) -> FitReport {
-    let movable: Vec<bool> = model
-        .control_index
-        .iter()
-        .map(|&i| {
-            qm.charts
-                .get(i as usize)
-                .is_some_and(|c| c.motion == NodeMotion::Free)
-        })
-        .collect();
-    let cells: Vec<SplineCell<'_>> = extraction
-        .elements
-        .iter()
-        .map(|b| SplineCell {
-            functions: &b.functions,
-            operator: &b.operator,
-        })
-        .collect();
     let net = ControlNet {
         topology: &qm.topology,
         net_index: &model.control_index,
@@ -191,10 +217,10 @@ fn optimize(
     };
     let step = net.shortest_edges(control);
     optimize_control_points(
-        &cells,
+        cells,
         weights,
         control,
-        &movable,
+        movable,
         &step,
         Some(net),
         diagonal,

@@ -10,7 +10,35 @@ use glam::DVec3;
 use tsolid::components::{BezierCell, BezierGeometry, BezierOperator, BezierQuality, ControlPoint};
 use tsolid::{Config, Engine, StageId};
 
+/// The coarse duck without the boundary fitting: the control points start as the T-mesh
+/// nodes, no Bézier sample is negative, so the tests below see the LP guard alone and fold
+/// the spline themselves.
 fn engine() -> Engine {
+    engine_with(|c| c.spline.fit_iterations = 0)
+}
+
+/// Control points of boundary copies (nodes not free in the T-mesh optimisation) that differ
+/// from their T-mesh node.
+fn moved_boundary_copies(e: &Engine) -> usize {
+    let res = e.resources();
+    let model = res.tspline.as_ref().expect("tspline");
+    let qm = res.quality_mesh.as_ref().expect("quality mesh");
+    let fit = res.spline_fit.as_ref().expect("extract_bezier ran");
+    model
+        .control_index
+        .iter()
+        .enumerate()
+        .filter(|&(a, &i)| {
+            qm.charts[i as usize].motion != tsolid::quality::NodeMotion::Free
+                && e.world()
+                    .get::<&ControlPoint>(qm.nodes[i as usize])
+                    .map(|p| p.0 != fit.control[a])
+                    .unwrap_or(true)
+        })
+        .count()
+}
+
+fn engine_with(edit: impl FnOnce(&mut Config)) -> Engine {
     let mut c = Config::paper_defaults();
     c.optimize.max_sweeps = 3;
     c.untangle.max_rounds = 3;
@@ -20,6 +48,7 @@ fn engine() -> Engine {
     // stages are slow at the default ε (README "Status").
     c.refine.min_level = 2;
     c.refine.max_level = 3;
+    edit(&mut c);
     let mut e = Engine::new(common::load("paper/duck_319.obj"), c).expect("valid config");
     e.run().expect("pipeline runs");
     e
@@ -63,22 +92,24 @@ fn spline_stages_agree_with_the_tmesh_and_with_each_other() {
         })
         .collect();
     // The spline's control points: the T-mesh nodes, interior ones moved by the control-point
-    // optimisation; boundary copies (and A'..H') exactly where the T-mesh has them.
+    // optimisation, boundary copies (and A'..H') by the boundary fitting only.
     let fit = res.spline_fit.as_ref().expect("extract_bezier ran");
     let control = fit.control.clone();
     assert_eq!(control.len(), tmesh.len());
-    for (a, &i) in model.control_index.iter().enumerate() {
-        if qm.charts[i as usize].motion != tsolid::quality::NodeMotion::Free {
-            assert_eq!(control[a], tmesh[a], "boundary control point {a} moved");
-        }
-    }
+    let b = fit.boundary;
+    eprintln!("boundary fitting: {b:?}");
+    assert_eq!(
+        (moved_boundary_copies(&e), b.fitted_points),
+        (0, 0),
+        "{b:?}"
+    );
     let r = &fit.report;
     eprintln!("control-point optimisation: {r:?}");
     assert!(r.worst_after >= r.worst_before, "{r:?}");
     assert!(r.negative_after <= r.negative_before, "{r:?}");
     assert!(r.moves == 0 || r.moved_nodes > 0, "{r:?}");
     let moved = control.iter().zip(&tmesh).filter(|(a, b)| a != b).count();
-    assert_eq!(moved as u64, r.moved_nodes, "{r:?}");
+    assert_eq!(moved as u64, r.moved_nodes + b.fitted_points, "{r:?}");
     // Without the global untangling (no negative sample here: it does not run), the LP
     // guard keeps the control net's worst corner at or above min(the T-mesh's worst, net
     // floor).
@@ -394,6 +425,17 @@ fn egea_spline_is_certified_positive_at_the_defaults() {
     assert_eq!(report.negative, 0, "{report:?}");
     assert_eq!(report.certified_positive, report.elements, "{report:?}");
     assert!(report.worst >= 0.2, "{}", report.worst);
+    // The boundary fitting ran and brought the boundary to about ε = 0.005 × diagonal
+    // (without it: Hausdorff 1.2e-2, volume −1.75 %; the fit's samples start at 9.6e-3).
+    let b = fit.boundary;
+    let f = report.fidelity;
+    eprintln!("egea_4500 boundary fitting: {b:?}\nfidelity: {f:?}");
+    assert!(b.fitted_points > 0 && b.iterations > 0, "{b:?}");
+    assert!(b.max_after < 0.5 * b.max_before, "{b:?}");
+    assert!(b.mean_after < 0.5 * b.mean_before, "{b:?}");
+    assert!(f.hausdorff < 0.006, "{f:?}");
+    assert!(f.solid_to_mesh_max <= b.max_after * 1.2, "{f:?} {b:?}");
+    assert!(f.volume_error.abs() < 2e-3, "{f:?}");
     // The Gauss points are among the optimiser's samples.
     assert!(
         report.worst >= r.worst_after - 1e-12,
@@ -416,4 +458,74 @@ fn egea_spline_is_certified_positive_at_the_defaults() {
         }
     }
     assert_eq!(n, report.elements);
+}
+
+/// The boundary fitting's sparse rows are the solid's boundary surface: at every sample of
+/// every boundary face, Σ c_A C_A (normalised, non-negative c) equals the cancelled rational
+/// Bézier element evaluated on that face, for the fitted control points.
+#[test]
+fn the_boundary_rows_evaluate_the_cancelled_boundary_faces() {
+    use tsolid::bezier::fit_boundary::boundary_rows;
+    use tsolid::bezier::optimize::SplineCell;
+    // The defaults: the fitting runs (the coarse duck's boundary starts 5.5 % of the
+    // diagonal from the mesh).
+    let e = engine_with(|_| {});
+    let res = e.resources();
+    let fit = res.spline_fit.as_ref().expect("extract_bezier ran");
+    let b = fit.boundary;
+    assert!(
+        b.fitted_points > 0 && b.max_after < 0.5 * b.max_before,
+        "{b:?}"
+    );
+    // Only the boundary fitting moves boundary copies: exactly its fitted points.
+    assert_eq!(moved_boundary_copies(&e) as u64, b.fitted_points, "{b:?}");
+    let diagonal = res.input_mesh.diagonal();
+    let weights = vec![1.0; fit.control.len()];
+    let n = 3;
+    let (mut faces, mut samples) = (0, 0);
+    for (op, geo) in e
+        .world()
+        .query::<(&BezierOperator, &BezierGeometry)>()
+        .iter()
+    {
+        let cell = SplineCell {
+            functions: &op.functions,
+            operator: &op.operator,
+        };
+        let rows = boundary_rows(&[cell], &weights, n);
+        let (cancelled, zero) = geo
+            .to_rational()
+            .cancel_zero_faces()
+            .expect("finite on its boundary faces");
+        let mut k = 0;
+        for (dir, sides) in zero.iter().enumerate() {
+            for (side, &on) in sides.iter().enumerate() {
+                if !on {
+                    continue;
+                }
+                faces += 1;
+                let (u, v) = ((dir + 1) % 3, (dir + 2) % 3);
+                for j in 0..n {
+                    for i in 0..n {
+                        let mut s = DVec3::ZERO;
+                        s[dir] = side as f64;
+                        s[u] = (i as f64 + 0.5) / n as f64;
+                        s[v] = (j as f64 + 0.5) / n as f64;
+                        let (a, b) = (rows.offsets[k], rows.offsets[k + 1]);
+                        let c = &rows.coeffs[a..b];
+                        assert!(c.iter().all(|&c| c > 0.0));
+                        assert!((c.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+                        let p = rows.point(k, &fit.control);
+                        let q = cancelled.eval(s);
+                        assert!((p - q).length() <= 1e-12 * diagonal, "{p} {q}");
+                        k += 1;
+                    }
+                }
+            }
+        }
+        assert_eq!(k, rows.len(), "every sample is on a cancelled face");
+        samples += k;
+    }
+    assert!(faces > 0 && samples == faces * n * n);
+    eprintln!("{faces} boundary faces, {samples} samples checked");
 }

@@ -14,7 +14,7 @@
 use glam::DVec3;
 
 use super::element::{BezierError, RationalBezier};
-use crate::octree::surface_error::point_triangle_distance;
+use crate::octree::surface_error::closest_point_on_triangle;
 
 /// The sampled boundary surface: points and the triangles of each face's grid.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -109,7 +109,7 @@ impl SurfaceDistance {
 }
 
 /// A uniform grid of triangles for nearest-triangle distance queries.
-struct TriangleGrid<'a> {
+pub(crate) struct TriangleGrid<'a> {
     positions: &'a [DVec3],
     triangles: &'a [[u32; 3]],
     lo: DVec3,
@@ -122,7 +122,11 @@ struct TriangleGrid<'a> {
 impl<'a> TriangleGrid<'a> {
     /// A grid over `bounds` (which must contain every query point and triangle) with about
     /// one cell per triangle (at most 128 per axis).
-    fn new(positions: &'a [DVec3], triangles: &'a [[u32; 3]], bounds: [DVec3; 2]) -> Self {
+    pub(crate) fn new(
+        positions: &'a [DVec3],
+        triangles: &'a [[u32; 3]],
+        bounds: [DVec3; 2],
+    ) -> Self {
         let extent = (bounds[1] - bounds[0]).max(DVec3::splat(1e-300));
         let volume = extent.x * extent.y * extent.z;
         let target = triangles.len().max(1) as f64;
@@ -168,12 +172,27 @@ impl<'a> TriangleGrid<'a> {
         })
     }
 
-    /// Distance from `p` to the nearest triangle (rings of cells around p's cell until no
-    /// unvisited cell can hold a closer one).
+    /// Distance from `p` to the nearest triangle.
     fn distance(&self, p: DVec3) -> f64 {
+        self.nearest(p).0
+    }
+
+    /// Distance from `p` to the nearest triangle and the nearest point on it.
+    pub(crate) fn nearest(&self, p: DVec3) -> (f64, DVec3) {
+        let (d, q, _) = self.nearest_triangle(p);
+        (d, q)
+    }
+
+    /// Distance from `p` to the nearest triangle, the nearest point on it and the triangle's
+    /// index (rings of cells around p's cell until no unvisited cell can hold a closer one;
+    /// ties keep the first triangle met, so the result is deterministic). `p` itself and
+    /// `u32::MAX` for an empty mesh.
+    pub(crate) fn nearest_triangle(&self, p: DVec3) -> (f64, DVec3, u32) {
         let c = self.cell_of(p);
         let max_ring = self.dims.iter().copied().max().unwrap_or(1);
         let mut best = f64::INFINITY;
+        let mut point = p;
+        let mut triangle = u32::MAX;
         for r in 0..=max_ring {
             let lo = c.map(|v| v.saturating_sub(r));
             let hi = [0, 1, 2].map(|k| (c[k] + r).min(self.dims[k] - 1));
@@ -192,7 +211,13 @@ impl<'a> TriangleGrid<'a> {
                         for &t in &self.cells[x + self.dims[0] * (y + self.dims[1] * z)] {
                             let [a, b, cc] =
                                 self.triangles[t as usize].map(|v| self.positions[v as usize]);
-                            best = best.min(point_triangle_distance(p, a, b, cc));
+                            let q = closest_point_on_triangle(p, a, b, cc);
+                            let d = (p - q).length();
+                            if d < best {
+                                best = d;
+                                point = q;
+                                triangle = t;
+                            }
                         }
                     }
                 }
@@ -202,11 +227,11 @@ impl<'a> TriangleGrid<'a> {
                 break;
             }
         }
-        best
+        (best, point, triangle)
     }
 }
 
-fn bounds_of(points: &[DVec3]) -> [DVec3; 2] {
+pub(crate) fn bounds_of(points: &[DVec3]) -> [DVec3; 2] {
     points.iter().fold(
         [DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)],
         |[lo, hi], &p| [lo.min(p), hi.max(p)],
@@ -253,9 +278,64 @@ pub fn surface_distance(
     }
 }
 
+/// Boundary fidelity of a solid (report section `bezier.fidelity`, README "Table 1"):
+/// sampled two-sided distances between its boundary ([`boundary_samples`],
+/// [`FIDELITY_SAMPLES`]² points per boundary face) and the input mesh, relative to the mesh's
+/// bounding-box diagonal, and its volume against the mesh's enclosed volume.
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+pub struct Fidelity {
+    /// The sampled Hausdorff distance (the larger of the two maxima).
+    pub hausdorff: f64,
+    /// Largest distance from a boundary sample to the mesh.
+    pub solid_to_mesh_max: f64,
+    /// Mean of those distances.
+    pub solid_to_mesh_mean: f64,
+    /// Largest distance from a mesh vertex to the sampled boundary.
+    pub mesh_to_solid_max: f64,
+    /// Mean of those distances.
+    pub mesh_to_solid_mean: f64,
+    /// Σ ∫ det J over the elements (4³ Gauss points each).
+    pub volume: f64,
+    /// The mesh's enclosed volume.
+    pub mesh_volume: f64,
+    /// `volume / mesh_volume − 1`.
+    pub volume_error: f64,
+}
+
+/// Grid points per side on every boundary face for [`Fidelity`].
+pub const FIDELITY_SAMPLES: usize = 5;
+
+/// The [`Fidelity`] of `elements` against the mesh (`positions`, `triangles`) with bounding-box
+/// `diagonal` and enclosed `mesh_volume`. Deterministic for any thread count.
+pub fn fidelity(
+    elements: &[RationalBezier],
+    positions: &[DVec3],
+    triangles: &[[u32; 3]],
+    diagonal: f64,
+    mesh_volume: f64,
+) -> Result<Fidelity, BezierError> {
+    let volume: f64 = crate::par::map(elements, super::jacobian::volume)
+        .iter()
+        .sum();
+    let samples = boundary_samples(elements, FIDELITY_SAMPLES)?;
+    let d = surface_distance(&samples.points, &samples.triangles, positions, triangles);
+    let rel = |x: f64| if diagonal > 0.0 { x / diagonal } else { x };
+    Ok(Fidelity {
+        hausdorff: rel(d.hausdorff()),
+        solid_to_mesh_max: rel(d.a_to_b_max),
+        solid_to_mesh_mean: rel(d.a_to_b_mean),
+        mesh_to_solid_max: rel(d.b_to_a_max),
+        mesh_to_solid_mean: rel(d.b_to_a_mean),
+        volume,
+        mesh_volume,
+        volume_error: volume / mesh_volume - 1.0,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::octree::surface_error::point_triangle_distance;
 
     fn octahedron() -> (Vec<DVec3>, Vec<[u32; 3]>) {
         let m = crate::mesh::fixtures::octahedron();

@@ -8,6 +8,7 @@
 
 pub mod element;
 pub mod fidelity;
+pub mod fit_boundary;
 pub mod jacobian;
 pub mod optimize;
 pub mod untangle;

@@ -208,10 +208,10 @@ impl ControlNet<'_> {
 }
 
 /// Number of samples per element.
-pub(super) const NS: usize = 24;
+pub(super) const NS: usize = 48;
 
-/// Sample abscissae per axis: 2-point Gauss–Legendre, the outer 4-point points, then points
-/// near the corners.
+/// The samples: 2-point Gauss–Legendre, the outer 4-point points, points near the 8
+/// corners, then 4 points near each of the 6 faces (tangential ¼, ¾).
 fn samples() -> [DVec3; NS] {
     let g2 = [0.211_324_865_405_187_1, 0.788_675_134_594_812_9];
     let g4 = [0.069_431_844_202_973_71, 0.930_568_155_797_026_3];
@@ -222,6 +222,21 @@ fn samples() -> [DVec3; NS] {
             for j in 0..2 {
                 for i in 0..2 {
                     out[8 * t + i + 2 * j + 4 * k] = DVec3::new(set[i], set[j], set[k]);
+                }
+            }
+        }
+    }
+    let quarter = [0.25, 0.75];
+    for dir in 0..3 {
+        let (u, v) = ((dir + 1) % 3, (dir + 2) % 3);
+        for (side, &n) in near.iter().enumerate() {
+            for (j, &b) in quarter.iter().enumerate() {
+                for (i, &a) in quarter.iter().enumerate() {
+                    let mut p = DVec3::ZERO;
+                    p[dir] = n;
+                    p[u] = a;
+                    p[v] = b;
+                    out[24 + 8 * dir + 4 * side + 2 * j + i] = p;
                 }
             }
         }

@@ -58,6 +58,8 @@ pub struct SplineFit {
     pub control: Vec<glam::DVec3>,
     /// The optimiser's figures (report section `bezier.optimize`).
     pub report: crate::bezier::optimize::FitReport,
+    /// The boundary fitting's figures (report section `bezier.fit_boundary`).
+    pub boundary: crate::bezier::fit_boundary::BoundaryFitReport,
 }
 
 impl Fingerprint for SplineFit {
@@ -95,6 +97,8 @@ pub struct BezierReport {
     pub irregular_zone: usize,
     /// Extraction figures.
     pub extraction: ExtractionStats,
+    /// Boundary distances to the input mesh and volume error.
+    pub fidelity: crate::bezier::fidelity::Fidelity,
 }
 
 impl Fingerprint for BezierReport {
@@ -108,5 +112,7 @@ impl Fingerprint for BezierReport {
         h.u64(self.certified_positive as u64);
         h.u64(self.not_certified as u64);
         h.u64(self.proven_inverted as u64);
+        self.fidelity.hausdorff.fingerprint(h);
+        self.fidelity.volume.fingerprint(h);
     }
 }

@@ -100,6 +100,13 @@ pub enum TSplineError {
         /// The failure.
         source: crate::bezier::BezierError,
     },
+    /// The boundary faces of the solid could not be sampled for the fidelity measure (a
+    /// cancelled element not finite on its face).
+    #[error("boundary fidelity: {source}")]
+    Fidelity {
+        /// The failure.
+        source: crate::bezier::BezierError,
+    },
     /// After the conforming split of the reconciled zone two zone Bézier elements still share
     /// a face piece that is not a whole face of both (an internal invariant).
     #[error("zone bezier elements {a} and {b} meet on a partial face")]
