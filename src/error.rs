@@ -70,12 +70,15 @@ impl Error {
             Error::Read(_) | Error::InvalidInput(_) => 1,
             Error::State(e) if e.is_bad_file() => 1,
             Error::Stage { source, .. } if source.is_input_defect() => 1,
-            Error::Config(_) => 2,
-            Error::Stage { .. }
+            // A stage asked to run before (or without) the stage that computes its input:
+            // a usage error (e.g. `rerun --from` past a stage the config change made stale).
+            Error::Config(_)
             | Error::NotComputed { .. }
-            | Error::Output { .. }
-            | Error::Write { .. }
-            | Error::State(_) => 3,
+            | Error::Stage {
+                source: StageError::Missing { .. },
+                ..
+            } => 2,
+            Error::Stage { .. } | Error::Output { .. } | Error::Write { .. } | Error::State(_) => 3,
         }
     }
 }
@@ -107,7 +110,10 @@ pub enum StageError {
     #[error(transparent)]
     Tspline(#[from] crate::tspline::TSplineError),
     /// A stage ran before the data it reads was computed (resource missing).
-    #[error("stage input {what} is missing")]
+    #[error(
+        "stage input {what} is missing: the stage that computes it has not run with this \
+         config (re-run from that stage)"
+    )]
     Missing {
         /// What is missing.
         what: &'static str,

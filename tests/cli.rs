@@ -302,6 +302,24 @@ fn bad_state_files_exit_1_and_write_nothing() {
         stderr.contains("subdivide_octree") && stderr.contains("measure_error"),
         "{stderr}"
     );
+    // The state was saved with the spline off: re-running its extraction with the spline on
+    // skips the stale build_tspline, whose model is missing — a usage error (exit 2) that
+    // names the missing input, and nothing is written.
+    let skipped = root.join("skipped");
+    let output = tsolid()
+        .args(["rerun", "--quiet", "--from", "extract_bezier"])
+        .args(["--set", "spline.enabled=true", "-o"])
+        .arg(&skipped)
+        .arg(&state)
+        .output()
+        .expect("binary runs");
+    assert_eq!(output.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(
+        stderr.contains("tspline is missing") && stderr.contains("build_tspline"),
+        "{stderr}"
+    );
+    assert!(!skipped.exists(), "outputs written");
     let _ = std::fs::remove_dir_all(&root);
 }
 
