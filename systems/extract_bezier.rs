@@ -10,7 +10,9 @@
 //! w^b = Σ w_i M[i,·] and w^b P^b = Σ w_i M[i,·] C_i with weights 1 and control points = the
 //! optimised T-mesh nodes, after the boundary fitting ([`crate::bezier::fit_boundary`],
 //! `spline.fit_iterations` > 0: the boundary copies move so that the boundary surface lies on
-//! the input mesh) and the control-point optimisation ([`crate::bezier::optimize`]:
+//! the input mesh; where the optimisation then leaves an element negative at a sample, the
+//! fitted points of those elements go back and it runs again, at most
+//! [`crate::bezier::fit_boundary::MAX_RETREATS`] times) and the control-point optimisation ([`crate::bezier::optimize`]:
 //! the global untangling of [`crate::bezier::untangle`], `spline.untangle_rounds` > 0, then
 //! the per-node LP sweeps, `spline.optimize_sweeps` > 0) has moved interior ones to raise the
 //! worst sample scaled Jacobian of the Bézier elements (boundary copies stay). A re-run
@@ -23,9 +25,9 @@ use glam::DVec3;
 use hecs::Entity;
 
 use crate::access::Data;
-use crate::bezier::fit_boundary::{fit_boundary, TargetMesh};
+use crate::bezier::fit_boundary::{fit_boundary, TargetMesh, MAX_RETREATS};
 use crate::bezier::optimize::{
-    optimize_control_points, ControlNet, FitConfig, FitReport, SplineCell,
+    optimize_control_points, sample_worsts, ControlNet, FitConfig, FitReport, SplineCell,
 };
 use crate::bezier::RationalBezier;
 use crate::components::{BezierCell, BezierGeometry, BezierOperator};
@@ -102,6 +104,7 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
         .ok_or(StageError::missing("control point"))?;
     let weights = vec![1.0; control.len()];
     let mut extraction = extract_with_progress(&model.topology, &control, &weights, ctx.progress)?;
+    let tmesh_control = control.clone();
     let mut control = control;
     let movable: Vec<bool> = model
         .control_index
@@ -136,17 +139,54 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
         &ctx.config.spline.boundary_fit(),
     );
     let fit = ctx.config.spline.fit();
-    let report = optimize(
-        qm,
-        model,
-        &cells,
-        &movable,
-        &mut control,
-        &weights,
-        ctx.config.spline.optimize_net_floor,
-        diagonal,
-        &fit,
-    );
+    let mut boundary = boundary;
+    let mut report;
+    loop {
+        report = optimize(
+            qm,
+            model,
+            &cells,
+            &movable,
+            &mut control,
+            &weights,
+            ctx.config.spline.optimize_net_floor,
+            diagonal,
+            &fit,
+        );
+        // The interior could not unfold every element against the fitted boundary: put the
+        // fitted points of the elements still negative back where the paper has them (on the
+        // surface), then optimise again from there.
+        if report.negative_after == 0 || boundary.retreats >= MAX_RETREATS {
+            break;
+        }
+        let worst = sample_worsts(&cells, &weights, &control);
+        let mut reverted = 0u64;
+        for (cell, &w) in cells.iter().zip(&worst) {
+            if w >= 0.0 {
+                continue;
+            }
+            for &f in cell.functions {
+                let f = f as usize;
+                if !movable[f] && control[f] != tmesh_control[f] {
+                    control[f] = tmesh_control[f];
+                    reverted += 1;
+                }
+            }
+        }
+        if reverted == 0 {
+            break;
+        }
+        boundary.retreats += 1;
+        boundary.reverted_points += reverted;
+    }
+    // Over all passes: which control points differ from the T-mesh nodes.
+    let moved = |f: usize| control[f] != tmesh_control[f];
+    boundary.fitted_points = (0..control.len())
+        .filter(|&f| !movable[f] && moved(f))
+        .count() as u64;
+    report.moved_nodes = (0..control.len())
+        .filter(|&f| movable[f] && moved(f))
+        .count() as u64;
     drop(cells);
     if report.moved_nodes > 0 || boundary.fitted_points > 0 {
         // The rational Bézier form of the moved control points (the operators are unchanged).

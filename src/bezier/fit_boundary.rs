@@ -76,7 +76,16 @@ pub struct BoundaryFitReport {
     pub mean_after: f64,
     /// Largest displacement of a control point, relative to the diagonal.
     pub max_displacement: f64,
+    /// Retreats after the control-point optimisation: rounds that put the fitted points of
+    /// the elements still negative at a sample back where they started and optimised again
+    /// (`extract_bezier`; [`MAX_RETREATS`] at most).
+    pub retreats: u32,
+    /// Fitted points put back by the retreats (`fitted_points` counts those still moved).
+    pub reverted_points: u64,
 }
+
+/// At most this many retreats (see [`BoundaryFitReport::retreats`]).
+pub const MAX_RETREATS: u32 = 3;
 
 /// The boundary samples as sparse rows: sample k's normalised coefficients
 /// `coeffs[offsets[k]..offsets[k+1]]` of functions `functions[..]` (each row sums to 1).

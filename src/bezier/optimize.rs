@@ -627,6 +627,15 @@ pub fn optimize_control_points(
     report
 }
 
+/// The worst sample scaled Jacobian of every element (the optimiser's [`NS`] samples), in
+/// parallel.
+pub fn sample_worsts(cells: &[SplineCell<'_>], weights: &[f64], control: &[DVec3]) -> Vec<f64> {
+    let t = table();
+    par::map(cells, |c| {
+        sample_worst(&element_samples(&t, c, weights, control))
+    })
+}
+
 /// The movable functions of every element whose worst sample is below `target` (or NaN),
 /// ascending and distinct: the nodes both phases of the optimisation work on.
 pub(super) fn movable_functions_below(
