@@ -83,8 +83,9 @@ fn build_topology(bencher: divan::Bencher) {
     bencher.bench(|| TSplineTopology::build(divan::black_box(&placement)).expect("build"));
 }
 
-#[divan::bench(sample_count = 3, sample_size = 1)]
-fn extract_bezier(bencher: divan::Bencher) {
+/// The sphere octree's T-spline with its nodes' parametric positions as control points (the
+/// unit cube), unit weights, and the finest level's number of cells per side.
+fn sphere_spline() -> (TSplineTopology, Vec<glam::DVec3>, Vec<f64>, f64) {
     let leaves = sphere_octree(5, 0.3);
     let placement = Placement::from_octree_leaves(5, &leaves, 1).expect("valid octree");
     let topo = TSplineTopology::build(&placement).expect("build");
@@ -95,12 +96,15 @@ fn extract_bezier(bencher: divan::Bencher) {
         .map(|nd| glam::DVec3::from_array(nd.position.map(|v| v as f64 / n)))
         .collect();
     let weights = vec![1.0; topo.nodes.len()];
+    eprintln!("T-mesh elements: {}", placement.elements().len());
+    (topo, control, weights, n)
+}
+
+#[divan::bench(sample_count = 3, sample_size = 1)]
+fn extract_bezier(bencher: divan::Bencher) {
+    let (topo, control, weights, _) = sphere_spline();
     let ext = tsolid::tspline::extract(&topo, &control, &weights).expect("extract");
-    eprintln!(
-        "T-mesh elements: {}, {:?}",
-        placement.elements().len(),
-        ext.stats
-    );
+    eprintln!("{:?}", ext.stats);
     bencher.bench(|| {
         tsolid::tspline::extract(
             divan::black_box(&topo),
@@ -108,5 +112,72 @@ fn extract_bezier(bencher: divan::Bencher) {
             divan::black_box(&weights),
         )
         .expect("extract")
+    });
+}
+
+/// The global untangling of the spline's control points ([`tsolid::bezier::untangle`]) on
+/// the extracted sphere octree with every interior control point displaced by a
+/// deterministic ±1.5 of the finest element size (692 of the 15,208 Bézier elements fold):
+/// continuation rounds of 10 L-BFGS iterations over every element (the first untangles all).
+#[divan::bench(sample_count = 3, sample_size = 1)]
+fn untangle_spline(bencher: divan::Bencher) {
+    use tsolid::bezier::untangle::{untangle_control_points, SplineUntangle};
+    let (topo, mut control, weights, n) = sphere_spline();
+    let ext = tsolid::tspline::extract(&topo, &control, &weights).expect("extract");
+    let interior: Vec<bool> = control
+        .iter()
+        .map(|p| p.min_element() > 1e-9 && p.max_element() < 1.0 - 1e-9)
+        .collect();
+    // A fixed pseudo-random displacement per node (splitmix64).
+    let mut state = 0x9e37_79b9_7f4a_7c15u64;
+    let mut next = || {
+        state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    };
+    for (p, &free) in control.iter_mut().zip(&interior) {
+        let d = glam::DVec3::new(next(), next(), next()) * (1.5 / n);
+        if free {
+            *p += d;
+        }
+    }
+    let cells = tsolid::bezier::optimize::cells(&ext.elements);
+    let mut incident: Vec<Vec<(u32, u32)>> = vec![Vec::new(); control.len()];
+    for (e, c) in cells.iter().enumerate() {
+        for (r, &f) in c.functions.iter().enumerate() {
+            incident[f as usize].push((e as u32, r as u32));
+        }
+    }
+    let cfg = SplineUntangle {
+        max_rounds: 3,
+        iterations: 10,
+        theta: 0.1,
+        target: 1.0,
+        patience: 10,
+        net_weight: 0.0,
+    };
+    let first = untangle_control_points(
+        &cells,
+        &weights,
+        &mut control.clone(),
+        &interior,
+        &incident,
+        None,
+        &cfg,
+    );
+    eprintln!("Bézier elements: {}, {first:?}", cells.len());
+    bencher.bench(|| {
+        let mut c = control.clone();
+        untangle_control_points(
+            divan::black_box(&cells),
+            &weights,
+            &mut c,
+            &interior,
+            &incident,
+            None,
+            &cfg,
+        )
     });
 }

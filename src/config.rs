@@ -103,7 +103,7 @@ pub struct SplineConfig {
     /// points of the elements below `optimize_target` at once. Default 50; 0 disables it.
     /// Range 0–10,000.
     pub untangle_rounds: u32,
-    /// L-BFGS iterations per untangling round. Default 30. Range 1–100,000.
+    /// L-BFGS iterations per untangling round. Default 10. Range 1–100,000.
     pub untangle_iterations: u32,
     /// Weight of the control net's virtual-hex corners in the untangling energy, relative
     /// to one Bézier sample. Default 0: the net may tangle where the spline needs it (the

@@ -16,7 +16,7 @@ use hecs::Entity;
 
 use crate::access::Data;
 use crate::bezier::fidelity::{fidelity, Fidelity};
-use crate::bezier::jacobian::{certify, gauss_scaled_jacobians};
+use crate::bezier::jacobian::classify;
 use crate::bezier::{CertificateClass, RationalBezier};
 use crate::components::{BezierCell, BezierGeometry, BezierQuality};
 use crate::config::Config;
@@ -54,13 +54,7 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
     progress.start("certify: Bézier elements", cells.len() as u64);
     let results = par::map(&cells, |(_, _, _, b)| {
         progress.inc(1);
-        let (element, _) = b
-            .cancel_zero_faces()
-            .unwrap_or_else(|_| (b.clone(), [[false; 2]; 3]));
-        let gauss = gauss_scaled_jacobians(&element)
-            .into_iter()
-            .fold(f64::INFINITY, f64::min);
-        (gauss, certify(&element, depth).class)
+        classify(b, depth)
     });
     progress.finish();
     let mut report = BezierReport {

@@ -1,6 +1,7 @@
 //! Gap-free Bézier extraction (paper §4.2, Eq. 7–9; theory note §3.3, §5).
 //!
-//! Reads: `TSPLINE`, `CONTROL_POINTS`, `PILLOW`, `INPUT_MESH`, config `spline`. Writes: `BEZIER` (one entity
+//! Reads: `TSPLINE`, `CONTROL_POINTS`, `PILLOW`, `INPUT_MESH`, config `spline` and
+//! `jacobians.certificate_depth` (the retreat's certificate). Writes: `BEZIER` (one entity
 //! per Bézier element with `BezierCell`, `BezierOperator`, `BezierGeometry`; resources
 //! `extraction_stats`, `spline_fit`). Per T-mesh
 //! element and Bézier box: one operator row per active function from its local knot vectors
@@ -10,8 +11,11 @@
 //! w^b = Σ w_i M[i,·] and w^b P^b = Σ w_i M[i,·] C_i with weights 1 and control points = the
 //! optimised T-mesh nodes, after the boundary fitting ([`crate::bezier::fit_boundary`],
 //! `spline.fit_iterations` > 0: the boundary copies move so that the boundary surface lies on
-//! the input mesh; where the optimisation then leaves an element negative at a sample, the
-//! fitted points of those elements go back and it runs again, at most
+//! the input mesh; where the optimisation then leaves an element negative at a sample, or
+//! one of the elements below `spline.optimize_target` not certified positive by the
+//! certificate of `certify_jacobians`, the fitted points of those elements go back (half of
+//! their fit at a point's first retreat, all of it at its second) and it runs again from
+//! there (only the elements they enter are re-sampled), at most
 //! [`crate::bezier::fit_boundary::MAX_RETREATS`] times) and the control-point optimisation ([`crate::bezier::optimize`]:
 //! the global untangling of [`crate::bezier::untangle`], `spline.untangle_rounds` > 0, then
 //! the per-node LP sweeps, `spline.optimize_sweeps` > 0) has moved interior ones to raise the
@@ -26,10 +30,11 @@ use hecs::Entity;
 
 use crate::access::Data;
 use crate::bezier::fit_boundary::{fit_boundary, TargetMesh, MAX_RETREATS};
+use crate::bezier::jacobian::classify;
 use crate::bezier::optimize::{
-    optimize_control_points, sample_worsts, ControlNet, FitConfig, FitReport, SplineCell,
+    moved_points, optimize_control_points, ControlNet, FitConfig, FitReport, SampleData, SplineCell,
 };
-use crate::bezier::RationalBezier;
+use crate::bezier::{CertificateClass, RationalBezier};
 use crate::components::{BezierCell, BezierGeometry, BezierOperator};
 use crate::config::Config;
 use crate::error::StageError;
@@ -37,8 +42,8 @@ use crate::par;
 use crate::quality::NodeMotion;
 use crate::resources::{QualityMesh, SplineFit, TSplineModel};
 use crate::stage::{Ctx, StageDesc, StageId, StageKind, StageReport};
-use crate::tspline::extract_with_progress;
 use crate::tspline::TSplineError;
+use crate::tspline::{extract_with_progress, BezierElement};
 
 /// Descriptor.
 pub const DESC: StageDesc = StageDesc {
@@ -51,7 +56,8 @@ pub const DESC: StageDesc = StageDesc {
     // A re-run replaces the Bézier entities, so it also clears their `BezierQuality`.
     writes: Data::BEZIER.union(Data::JACOBIANS),
     summary: "gap-free Bézier extraction: operators, rational Bézier points and weights",
-    config_changed: |a: &Config, b: &Config| a.spline != b.spline,
+    // The retreat runs the certificate at `jacobians.certificate_depth`.
+    config_changed: |a: &Config, b: &Config| a.spline != b.spline || a.jacobians != b.jacobians,
     run,
 };
 
@@ -115,14 +121,7 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
                 .is_some_and(|c| c.motion == NodeMotion::Free)
         })
         .collect();
-    let cells: Vec<SplineCell<'_>> = extraction
-        .elements
-        .iter()
-        .map(|b| SplineCell {
-            functions: &b.functions,
-            operator: &b.operator,
-        })
-        .collect();
+    let cells: Vec<SplineCell<'_>> = crate::bezier::optimize::cells(&extraction.elements);
     let mesh = &ctx.res.input_mesh;
     let diagonal = mesh.diagonal();
     // The boundary first (boundary copies only), then the interior against it.
@@ -140,6 +139,9 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
     );
     let fit = ctx.config.spline.fit();
     let mut boundary = boundary;
+    let mut samples = SampleData::new(&cells, &weights, &control);
+    // Per control point: how many retreats moved it.
+    let mut steps = vec![0u8; control.len()];
     let mut report;
     loop {
         report = optimize(
@@ -152,25 +154,43 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
             ctx.config.spline.optimize_net_floor,
             diagonal,
             &fit,
+            &mut samples,
         );
         // The interior could not unfold every element against the fitted boundary: put the
-        // fitted points of the elements still negative back where the paper has them (on the
-        // surface), then optimise again from there.
-        if report.negative_after == 0 || boundary.retreats >= MAX_RETREATS {
+        // fitted points of the elements still negative at a sample, or not certified
+        // positive, back where the paper has them (on the surface), then optimise again
+        // from there.
+        if boundary.retreats >= MAX_RETREATS || boundary.fitted_points == 0 {
             break;
         }
-        let worst = sample_worsts(&cells, &weights, &control);
+        let failing = failing_elements(
+            &extraction.elements,
+            &weights,
+            &control,
+            samples.worst(),
+            fit.target,
+            ctx.config.jacobians.certificate_depth,
+        );
+        if failing.is_empty() {
+            break;
+        }
+        // A fitted point goes half of its fit back at its first retreat and all the way at
+        // its second (the fit is kept where half of it suffices).
+        let before = control.clone();
         let mut reverted = 0u64;
-        for (cell, &w) in cells.iter().zip(&worst) {
-            if w >= 0.0 {
-                continue;
-            }
-            for &f in cell.functions {
+        for &e in &failing {
+            for &f in cells[e].functions {
                 let f = f as usize;
-                if !movable[f] && control[f] != tmesh_control[f] {
-                    control[f] = tmesh_control[f];
-                    reverted += 1;
+                if movable[f] || control[f] == tmesh_control[f] || control[f] != before[f] {
+                    continue;
                 }
+                steps[f] += 1;
+                control[f] = if steps[f] >= 2 {
+                    tmesh_control[f]
+                } else {
+                    tmesh_control[f] + 0.5 * (control[f] - tmesh_control[f])
+                };
+                reverted += 1;
             }
         }
         if reverted == 0 {
@@ -178,24 +198,17 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
         }
         boundary.retreats += 1;
         boundary.reverted_points += reverted;
+        // Only the elements the retreated points enter have new samples.
+        samples.refresh_changed(&cells, &weights, &control, &before);
     }
     // Over all passes: which control points differ from the T-mesh nodes.
-    let moved = |f: usize| control[f] != tmesh_control[f];
-    boundary.fitted_points = (0..control.len())
-        .filter(|&f| !movable[f] && moved(f))
-        .count() as u64;
-    report.moved_nodes = (0..control.len())
-        .filter(|&f| movable[f] && moved(f))
-        .count() as u64;
+    boundary.fitted_points = moved_points(&control, &tmesh_control, |f| !movable[f]).0;
+    report.moved_nodes = moved_points(&control, &tmesh_control, |f| movable[f]).0;
     drop(cells);
     if report.moved_nodes > 0 || boundary.fitted_points > 0 {
         // The rational Bézier form of the moved control points (the operators are unchanged).
-        let geometry = par::map(&extraction.elements, |b| {
-            let rows: Vec<DVec3> = b.functions.iter().map(|&f| control[f as usize]).collect();
-            let w: Vec<f64> = b.functions.iter().map(|&f| weights[f as usize]).collect();
-            RationalBezier::from_extraction(&b.operator, &w, &rows)
-        });
-        for (i, (b, g)) in extraction.elements.iter_mut().zip(geometry).enumerate() {
+        let geometries = par::map(&extraction.elements, |b| geometry(b, &weights, &control));
+        for (i, (b, g)) in extraction.elements.iter_mut().zip(geometries).enumerate() {
             b.bezier = g.map_err(|source| TSplineError::Bezier {
                 bezier: i,
                 element: b.element as usize,
@@ -234,6 +247,46 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
     })
 }
 
+/// The rational Bézier form of element `b` at `control` (its operator is unchanged).
+fn geometry(
+    b: &BezierElement,
+    weights: &[f64],
+    control: &[DVec3],
+) -> Result<RationalBezier, crate::bezier::BezierError> {
+    let rows: Vec<DVec3> = b.functions.iter().map(|&f| control[f as usize]).collect();
+    let w: Vec<f64> = b.functions.iter().map(|&f| weights[f as usize]).collect();
+    RationalBezier::from_extraction(&b.operator, &w, &rows)
+}
+
+/// The elements a retreat works on: negative (or NaN) at a sample, or, among those whose
+/// worst sample is below `below`, not certified positive by the certificate of
+/// `certify_jacobians` at `depth` (the samples miss folds between them; the certificate
+/// runs only where the samples are poor, a few hundred elements).
+fn failing_elements(
+    elements: &[BezierElement],
+    weights: &[f64],
+    control: &[DVec3],
+    worst: &[f64],
+    below: f64,
+    depth: u32,
+) -> Vec<usize> {
+    let poor: Vec<usize> = (0..elements.len())
+        .filter(|&e| worst[e] < below || worst[e].is_nan())
+        .collect();
+    let failing = par::map(&poor, |&e| {
+        if worst[e] < 0.0 || worst[e].is_nan() {
+            return true;
+        }
+        geometry(&elements[e], weights, control).map_or(true, |element| {
+            classify(&element, depth).1 != CertificateClass::CertifiedPositive
+        })
+    });
+    poor.into_iter()
+        .zip(failing)
+        .filter_map(|(e, f)| f.then_some(e))
+        .collect()
+}
+
 /// The control-point optimisation ([`crate::bezier::optimize`]) over the extracted elements:
 /// the free (interior) T-mesh nodes (`movable`) move, the boundary copies stay; each trust
 /// box is relative to the node's shortest control-net edge; the guard keeps every
@@ -249,6 +302,7 @@ fn optimize(
     net_floor: f64,
     diagonal: f64,
     fit: &FitConfig,
+    samples: &mut SampleData,
 ) -> FitReport {
     let net = ControlNet {
         topology: &qm.topology,
@@ -265,5 +319,6 @@ fn optimize(
         Some(net),
         diagonal,
         fit,
+        samples,
     )
 }

@@ -7,6 +7,7 @@ mod common;
 use std::collections::BTreeMap;
 
 use glam::DVec3;
+use tsolid::bezier::CertificateClass;
 use tsolid::components::{BezierCell, BezierGeometry, BezierOperator, BezierQuality, ControlPoint};
 use tsolid::{Config, Engine, StageId};
 
@@ -20,6 +21,12 @@ fn engine() -> Engine {
 /// Control points of boundary copies (nodes not free in the T-mesh optimisation) that differ
 /// from their T-mesh node.
 fn moved_boundary_copies(e: &Engine) -> usize {
+    fitted_functions(e).iter().filter(|&&m| m).count()
+}
+
+/// Per spline function: whether it is a boundary copy whose control point differs from its
+/// T-mesh node (the boundary fitting moved it and no retreat put it back).
+fn fitted_functions(e: &Engine) -> Vec<bool> {
     let res = e.resources();
     let model = res.tspline.as_ref().expect("tspline");
     let qm = res.quality_mesh.as_ref().expect("quality mesh");
@@ -28,14 +35,14 @@ fn moved_boundary_copies(e: &Engine) -> usize {
         .control_index
         .iter()
         .enumerate()
-        .filter(|&(a, &i)| {
+        .map(|(a, &i)| {
             qm.charts[i as usize].motion != tsolid::quality::NodeMotion::Free
                 && e.world()
                     .get::<&ControlPoint>(qm.nodes[i as usize])
                     .map(|p| p.0 != fit.control[a])
                     .unwrap_or(true)
         })
-        .count()
+        .collect()
 }
 
 fn engine_with(edit: impl FnOnce(&mut Config)) -> Engine {
@@ -479,6 +486,30 @@ fn the_boundary_rows_evaluate_the_cancelled_boundary_faces() {
     );
     // Only the boundary fitting moves boundary copies: exactly its fitted points.
     assert_eq!(moved_boundary_copies(&e) as u64, b.fitted_points, "{b:?}");
+    // The retreat stops before its limit only when no element that keeps a fitted point is
+    // negative or, below the optimisation's target, not certified positive (the Gauss
+    // points are among the optimiser's samples, so a Gauss value below the target means a
+    // sample below it).
+    let fitted = fitted_functions(&e);
+    let target = e.config().spline.optimize_target;
+    let mut failing_with_fitted = 0;
+    for (op, q) in e
+        .world()
+        .query::<(&BezierOperator, &BezierQuality)>()
+        .iter()
+    {
+        let certified =
+            CertificateClass::from_code(q.certificate) == CertificateClass::CertifiedPositive;
+        let poor = q.gauss_min < target || q.gauss_min.is_nan();
+        if poor && !certified && op.functions.iter().any(|&f| fitted[f as usize]) {
+            failing_with_fitted += 1;
+        }
+    }
+    eprintln!("coarse duck boundary fitting: {b:?}; failing elements with fitted points: {failing_with_fitted}");
+    assert!(
+        failing_with_fitted == 0 || b.retreats == tsolid::bezier::fit_boundary::MAX_RETREATS,
+        "{failing_with_fitted} {b:?}"
+    );
     let diagonal = res.input_mesh.diagonal();
     let weights = vec![1.0; fit.control.len()];
     let n = 3;

@@ -36,7 +36,7 @@ use serde::{Deserialize, Serialize};
 
 use super::element::ZERO_FACE_TOLERANCE;
 use super::fidelity::{bounds_of, TriangleGrid};
-use super::optimize::SplineCell;
+use super::optimize::{moved_points, SplineCell};
 use crate::math::bernstein;
 use crate::par;
 
@@ -77,15 +77,18 @@ pub struct BoundaryFitReport {
     /// Largest displacement of a control point, relative to the diagonal.
     pub max_displacement: f64,
     /// Retreats after the control-point optimisation: rounds that put the fitted points of
-    /// the elements still negative at a sample back where they started and optimised again
-    /// (`extract_bezier`; [`MAX_RETREATS`] at most).
+    /// the elements still negative at a sample, or below the optimisation's target and not
+    /// certified positive, back towards where they started (half of the fit, then all of
+    /// it) and optimised again (`extract_bezier`; [`MAX_RETREATS`] at most).
     pub retreats: u32,
-    /// Fitted points put back by the retreats (`fitted_points` counts those still moved).
+    /// Retreat steps of fitted points: a point goes half of its fit back at its first
+    /// retreat and the rest at its second, each a step (`fitted_points` counts the points
+    /// still away from the T-mesh).
     pub reverted_points: u64,
 }
 
 /// At most this many retreats (see [`BoundaryFitReport::retreats`]).
-pub const MAX_RETREATS: u32 = 3;
+pub const MAX_RETREATS: u32 = 4;
 
 /// The boundary samples as sparse rows: sample k's normalised coefficients
 /// `coeffs[offsets[k]..offsets[k+1]]` of functions `functions[..]` (each row sums to 1).
@@ -273,7 +276,7 @@ pub fn fit_boundary(
         .filter(|&f| count[f + 1] > count[f] && !fixed.get(f).copied().unwrap_or(true))
         .map(|f| f as u32)
         .collect();
-    let start: Vec<DVec3> = fitted.iter().map(|&f| control[f as usize]).collect();
+    let start: Vec<DVec3> = control.to_vec();
     let [lo, hi] = bounds_of(positions);
     let pad = DVec3::splat(0.1 * (hi - lo).max_element());
     let grid = TriangleGrid::new(positions, triangles, [lo - pad, hi + pad]);
@@ -340,15 +343,7 @@ pub fn fit_boundary(
         report.mean_after = mean / diagonal;
         report.kept = kept;
     }
-    let mut moved = 0u64;
-    let mut largest = 0.0f64;
-    for (&f, s) in fitted.iter().zip(&start) {
-        let d = (control[f as usize] - *s).length();
-        if d > 0.0 {
-            moved += 1;
-            largest = largest.max(d);
-        }
-    }
+    let (moved, largest) = moved_points(control, &start, |_| true);
     report.fitted_points = moved;
     report.max_displacement = largest / diagonal;
     report

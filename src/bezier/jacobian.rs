@@ -310,6 +310,20 @@ pub fn certify(element: &RationalBezier, max_depth: u32) -> Certificate {
     certify_numerator(det_numerator(element), max_depth)
 }
 
+/// What `certify_jacobians` records per Bézier element: the worst Gauss-point scaled
+/// Jacobian and the certificate's class, both of the element with its zero-weight boundary
+/// faces cancelled ([`RationalBezier::cancel_zero_faces`]; the element as it is when that
+/// fails).
+pub fn classify(element: &RationalBezier, max_depth: u32) -> (f64, CertificateClass) {
+    let (element, _) = element
+        .cancel_zero_faces()
+        .unwrap_or_else(|_| (element.clone(), [[false; 2]; 3]));
+    let gauss = gauss_scaled_jacobians(&element)
+        .into_iter()
+        .fold(f64::INFINITY, f64::min);
+    (gauss, certify(&element, max_depth).class)
+}
+
 /// Relative round-off margin of the certificate: a box is positive when every coefficient
 /// exceeds `CERTIFICATE_MARGIN · max|c|` of the element's numerator, and inverted when a corner
 /// value is below `−CERTIFICATE_MARGIN · max|c|` (so an exact zero is never taken as a proof).

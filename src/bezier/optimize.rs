@@ -68,6 +68,17 @@ pub struct SplineCell<'a> {
     pub operator: &'a [f64],
 }
 
+/// The optimiser's view of extracted Bézier elements.
+pub fn cells(elements: &[crate::tspline::BezierElement]) -> Vec<SplineCell<'_>> {
+    elements
+        .iter()
+        .map(|b| SplineCell {
+            functions: &b.functions,
+            operator: &b.operator,
+        })
+        .collect()
+}
+
 /// Parameters (config section `spline`, keys `optimize_*`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FitConfig {
@@ -356,18 +367,18 @@ pub fn optimize_control_points(
     net: Option<ControlNet<'_>>,
     diagonal: f64,
     cfg: &FitConfig,
+    samples: &mut SampleData,
 ) -> FitReport {
     let t = table();
     let start: Vec<DVec3> = control.to_vec();
-    let mut data: Vec<[Sample; NS]> = par::map(cells, |c| element_samples(&t, c, weights, control));
-    let mut worst: Vec<f64> = data.iter().map(sample_worst).collect();
+    let SampleData { data, worst } = samples;
     let below = |v: f64| v < cfg.target || v.is_nan();
     let count_negative = |w: &[f64]| w.iter().filter(|&&v| v < 0.0 || v.is_nan()).count() as u64;
     let count_below = |w: &[f64]| w.iter().filter(|&&v| below(v)).count() as u64;
     let mut report = FitReport {
         worst_before: worst.iter().copied().fold(f64::INFINITY, f64::min),
-        negative_before: count_negative(&worst),
-        below_target_before: count_below(&worst),
+        negative_before: count_negative(worst),
+        below_target_before: count_below(worst),
         net_worst_after: f64::INFINITY,
         ..FitReport::default()
     };
@@ -388,8 +399,8 @@ pub fn optimize_control_points(
             movable,
             incident: &incident,
             table: &t,
-            data: &data,
-            worst: &worst,
+            data,
+            worst,
         },
         control,
         net,
@@ -398,12 +409,11 @@ pub fn optimize_control_points(
     report.untangle_rounds = untangled.rounds;
     report.untangle_negative_after = untangled.negative_after;
     if untangled.rounds > 0 {
-        data = par::map(cells, |c| element_samples(&t, c, weights, control));
-        worst = data.iter().map(sample_worst).collect();
+        samples.refresh_changed(cells, weights, control, &start);
     }
+    let SampleData { data, worst } = samples;
     // The control net in its own order (the guard's positions).
     let mut net_pos: Vec<DVec3> = net.as_ref().map_or(Vec::new(), |n| n.positions(control));
-    let mut moved: Vec<bool> = control.iter().zip(&start).map(|(c, s)| c != s).collect();
     // Skip bookkeeping: a counter of accepted moves, the count at which each element last
     // changed, and the count at which each node last failed.
     let mut epoch = 0u64;
@@ -417,7 +427,7 @@ pub fn optimize_control_points(
     let mut best = (report.worst_before, usize::MAX);
     let mut stalled = 0u32;
     for _ in 0..cfg.max_sweeps {
-        let candidates = movable_functions_below(cells, &worst, movable, cfg.target);
+        let candidates = movable_functions_below(cells, worst, movable, cfg.target);
         if candidates.is_empty() {
             break;
         }
@@ -584,7 +594,6 @@ pub fn optimize_control_points(
                     if let Some(n) = &net {
                         net_pos[n.net_index[a] as usize] += d;
                     }
-                    moved[a] = true;
                     moves_this_sweep += 1;
                     break;
                 }
@@ -611,29 +620,87 @@ pub fn optimize_control_points(
             }
         }
     }
-    report.moved_nodes = moved.iter().filter(|&&m| m).count() as u64;
-    report.max_displacement = control
-        .iter()
-        .zip(&start)
-        .map(|(c, s)| (*c - *s).length())
-        .fold(0.0, f64::max)
-        / diagonal;
+    let (moved, largest) = moved_points(control, &start, |_| true);
+    report.moved_nodes = moved;
+    report.max_displacement = largest / diagonal;
     report.worst_after = worst.iter().copied().fold(f64::INFINITY, f64::min);
-    report.negative_after = count_negative(&worst);
-    report.below_target_after = count_below(&worst);
+    report.negative_after = count_negative(worst);
+    report.below_target_after = count_below(worst);
     if let Some(n) = &net {
         report.net_worst_after = n.topology.worst(&net_pos);
     }
     report
 }
 
-/// The worst sample scaled Jacobian of every element (the optimiser's [`NS`] samples), in
-/// parallel.
-pub fn sample_worsts(cells: &[SplineCell<'_>], weights: &[f64], control: &[DVec3]) -> Vec<f64> {
-    let t = table();
-    par::map(cells, |c| {
-        sample_worst(&element_samples(&t, c, weights, control))
-    })
+/// The optimiser's samples of every element at the current control points: per element
+/// its [`NS`] samples and their worst scaled Jacobian. [`optimize_control_points`] starts
+/// from it and leaves it at the control points it returns, so a caller that changes a few
+/// control points between passes recomputes only the elements they enter
+/// ([`SampleData::refresh_changed`]).
+pub struct SampleData {
+    data: Vec<[Sample; NS]>,
+    worst: Vec<f64>,
+}
+
+impl SampleData {
+    /// The samples of every element of `cells` at `control` (parallel over elements).
+    pub fn new(cells: &[SplineCell<'_>], weights: &[f64], control: &[DVec3]) -> Self {
+        let t = table();
+        let data: Vec<[Sample; NS]> = par::map(cells, |c| element_samples(&t, c, weights, control));
+        let worst = data.iter().map(sample_worst).collect();
+        SampleData { data, worst }
+    }
+
+    /// Per element: its worst sample scaled Jacobian.
+    pub fn worst(&self) -> &[f64] {
+        &self.worst
+    }
+
+    /// Recomputes the elements with a function whose control point differs between
+    /// `before` (the points the data was computed at) and `control`; returns how many.
+    pub fn refresh_changed(
+        &mut self,
+        cells: &[SplineCell<'_>],
+        weights: &[f64],
+        control: &[DVec3],
+        before: &[DVec3],
+    ) -> usize {
+        let changed: Vec<u32> = (0..cells.len() as u32)
+            .filter(|&e| {
+                cells[e as usize]
+                    .functions
+                    .iter()
+                    .any(|&f| control[f as usize] != before[f as usize])
+            })
+            .collect();
+        let t = table();
+        let fresh = par::map(&changed, |&e| {
+            element_samples(&t, &cells[e as usize], weights, control)
+        });
+        for (&e, d) in changed.iter().zip(fresh) {
+            self.worst[e as usize] = sample_worst(&d);
+            self.data[e as usize] = d;
+        }
+        changed.len()
+    }
+}
+
+/// How many of the points `control[f]` with `counted(f)` differ from `reference[f]`, and
+/// the largest such displacement (absolute).
+pub fn moved_points(
+    control: &[DVec3],
+    reference: &[DVec3],
+    counted: impl Fn(usize) -> bool,
+) -> (u64, f64) {
+    let mut moved = 0u64;
+    let mut largest = 0.0f64;
+    for (f, (c, r)) in control.iter().zip(reference).enumerate() {
+        if counted(f) && c != r {
+            moved += 1;
+            largest = largest.max((*c - *r).length());
+        }
+    }
+    (moved, largest)
 }
 
 /// The movable functions of every element whose worst sample is below `target` (or NaN),
@@ -722,6 +789,7 @@ pub(super) mod tests {
         }];
         let movable: Vec<bool> = (0..64).map(|n| !corner(n)).collect();
         let step = vec![1.0 / 3.0; 64];
+        let mut samples = SampleData::new(&cells, &[1.0; 64], &control);
         let report = optimize_control_points(
             &cells,
             &[1.0; 64],
@@ -731,6 +799,7 @@ pub(super) mod tests {
             None,
             3f64.sqrt(),
             &config(),
+            &mut samples,
         );
         assert!(report.worst_before < 0.0, "{report:?}");
         assert_eq!(report.negative_before, 1);
@@ -758,6 +827,7 @@ pub(super) mod tests {
             functions: &functions,
             operator: &operator,
         }];
+        let mut samples = SampleData::new(&cells, &[1.0; 64], &control);
         let report = optimize_control_points(
             &cells,
             &[1.0; 64],
@@ -767,6 +837,7 @@ pub(super) mod tests {
             None,
             3f64.sqrt(),
             &config(),
+            &mut samples,
         );
         assert_eq!(report.moves, 0);
         assert_eq!(report.sweeps, 0);

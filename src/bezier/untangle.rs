@@ -50,7 +50,10 @@ pub struct SplineUntangle {
     pub theta: f64,
     /// Elements below this worst sample scaled Jacobian set the moving functions.
     pub target: f64,
-    /// Stop when the number of negative elements has not fallen for this many rounds.
+    /// Stop when the number of negative elements has not fallen for this many rounds, or
+    /// has not halved over the last this many rounds (the few elements left then go to the
+    /// LP sweeps, and under a fitted boundary to its retreat: on cow, 25 of 50 rounds took the
+    /// count from 8 to 3).
     pub patience: u32,
     /// Weight of the control net's virtual-hex corners in the energy relative to a Bézier
     /// sample (0: the net is left out and may tangle; the geometry is what the analysis
@@ -393,6 +396,8 @@ pub(super) fn untangle_samples(
     let key = |n: [u64; 2]| n[0] + n[1];
     let mut best = (neg0, worst0, x.clone());
     let mut since_best = 0u32;
+    // The best count after every round (index 0: the start).
+    let mut best_counts = vec![key(neg0)];
     for _ in 0..cfg.max_rounds {
         let (e_prev, ..) = eval(&x, eps, None);
         let r = lbfgs::minimize(&mut x, |xs, g| eval(xs, eps, Some(g)).0, &lb);
@@ -404,7 +409,12 @@ pub(super) fn untangle_samples(
             best = (neg, worst, x.clone());
         }
         since_best = if better { 0 } else { since_best + 1 };
-        if key(neg) == 0 || since_best >= cfg.patience {
+        best_counts.push(key(best.0));
+        let slow = best_counts
+            .len()
+            .checked_sub(1 + cfg.patience as usize)
+            .is_some_and(|r| 2 * key(best.0) > best_counts[r]);
+        if key(neg) == 0 || since_best >= cfg.patience || slow {
             break;
         }
         eps = next_eps(e, e_prev, robust, eps);
