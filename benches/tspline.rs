@@ -144,12 +144,7 @@ fn untangle_spline(bencher: divan::Bencher) {
         }
     }
     let cells = tsolid::bezier::optimize::cells(&ext.elements);
-    let mut incident: Vec<Vec<(u32, u32)>> = vec![Vec::new(); control.len()];
-    for (e, c) in cells.iter().enumerate() {
-        for (r, &f) in c.functions.iter().enumerate() {
-            incident[f as usize].push((e as u32, r as u32));
-        }
-    }
+    let incident = tsolid::bezier::optimize::incidence(&cells, control.len());
     let cfg = SplineUntangle {
         max_rounds: 3,
         iterations: 10,

@@ -319,12 +319,7 @@ fn the_spline_untangling_repairs_folded_interior_control_points() {
             operator: &op.operator,
         })
         .collect();
-    let mut incident: Vec<Vec<(u32, u32)>> = vec![Vec::new(); model.control_index.len()];
-    for (i, v) in views.iter().enumerate() {
-        for (r, &f) in v.functions.iter().enumerate() {
-            incident[f as usize].push((i as u32, r as u32));
-        }
-    }
+    let incident = tsolid::bezier::optimize::incidence(&views, model.control_index.len());
     let movable: Vec<bool> = model
         .control_index
         .iter()

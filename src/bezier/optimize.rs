@@ -79,6 +79,20 @@ pub fn cells(elements: &[crate::tspline::BezierElement]) -> Vec<SplineCell<'_>> 
         .collect()
 }
 
+/// Incidence of `cells`: per function (`n_functions` of them), its (element, row) pairs in
+/// element order; ids at or past `n_functions` are left out.
+pub fn incidence(cells: &[SplineCell<'_>], n_functions: usize) -> Vec<Vec<(u32, u32)>> {
+    let mut incident: Vec<Vec<(u32, u32)>> = vec![Vec::new(); n_functions];
+    for (e, c) in cells.iter().enumerate() {
+        for (r, &f) in c.functions.iter().enumerate() {
+            if let Some(list) = incident.get_mut(f as usize) {
+                list.push((e as u32, r as u32));
+            }
+        }
+    }
+    incident
+}
+
 /// Parameters (config section `spline`, keys `optimize_*`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FitConfig {
@@ -382,15 +396,7 @@ pub fn optimize_control_points(
         net_worst_after: f64::INFINITY,
         ..FitReport::default()
     };
-    // Incidence: function → (element, row).
-    let mut incident: Vec<Vec<(u32, u32)>> = vec![Vec::new(); control.len()];
-    for (e, c) in cells.iter().enumerate() {
-        for (r, &f) in c.functions.iter().enumerate() {
-            if let Some(list) = incident.get_mut(f as usize) {
-                list.push((e as u32, r as u32));
-            }
-        }
-    }
+    let incident = incidence(cells, control.len());
     // Global untangling first (module docs of `super::untangle`); the LP starts from there.
     let untangled = super::untangle::untangle_samples(
         &super::untangle::SplineProblem {

@@ -395,7 +395,6 @@ pub(super) fn untangle_samples(
     // the highest worst sample.
     let key = |n: [u64; 2]| n[0] + n[1];
     let mut best = (neg0, worst0, x.clone());
-    let mut since_best = 0u32;
     // The best count after every round (index 0: the start).
     let mut best_counts = vec![key(neg0)];
     for _ in 0..cfg.max_rounds {
@@ -408,13 +407,15 @@ pub(super) fn untangle_samples(
         if better || (key(neg) == key(best.0) && worst > best.1) {
             best = (neg, worst, x.clone());
         }
-        since_best = if better { 0 } else { since_best + 1 };
         best_counts.push(key(best.0));
+        // Over the last `patience` rounds the best count has not fallen at all, or not to
+        // half.
+        let now = key(best.0);
         let slow = best_counts
             .len()
             .checked_sub(1 + cfg.patience as usize)
-            .is_some_and(|r| 2 * key(best.0) > best_counts[r]);
-        if key(neg) == 0 || since_best >= cfg.patience || slow {
+            .is_some_and(|r| best_counts[r] == now || 2 * now > best_counts[r]);
+        if key(neg) == 0 || slow {
             break;
         }
         eps = next_eps(e, e_prev, robust, eps);
