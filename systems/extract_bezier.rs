@@ -1,7 +1,7 @@
 //! Gap-free Bézier extraction (paper §4.2, Eq. 7–9; theory note §3.3, §5).
 //!
 //! Reads: `TSPLINE`, `CONTROL_POINTS`, `PILLOW`, `INPUT_MESH`, config `spline` and
-//! `jacobians.certificate_depth` (the retreat's certificate). Writes: `BEZIER` (one entity
+//! `jacobians.certificate_depth` (the certificate after each pass). Writes: `BEZIER` (one entity
 //! per Bézier element with `BezierCell`, `BezierOperator`, `BezierGeometry`; resources
 //! `extraction_stats`, `spline_fit`). Per T-mesh
 //! element and Bézier box: one operator row per active function from its local knot vectors
@@ -11,18 +11,25 @@
 //! w^b = Σ w_i M[i,·] and w^b P^b = Σ w_i M[i,·] C_i with weights 1 and control points = the
 //! optimised T-mesh nodes, after the boundary fitting ([`crate::bezier::fit_boundary`],
 //! `spline.fit_iterations` > 0: the boundary copies move so that the boundary surface lies on
-//! the input mesh; where the optimisation then leaves an element negative at a sample, or
-//! one of the elements below `spline.optimize_target` not certified positive by the
-//! certificate of `certify_jacobians`, the fitted points of those elements go back (half of
-//! their fit at a point's first retreat, all of it at its second) and it runs again from
-//! there (only the elements they enter are re-sampled), at most
-//! [`crate::bezier::fit_boundary::MAX_RETREATS`] times) and the control-point optimisation ([`crate::bezier::optimize`]:
-//! the global untangling of [`crate::bezier::untangle`], `spline.untangle_rounds` > 0, then
-//! the per-node LP sweeps, `spline.optimize_sweeps` > 0) has moved interior ones to raise the
-//! worst sample scaled Jacobian of the Bézier elements (boundary copies stay). A re-run
-//! replaces the previous
-//! Bézier entities.
-//! Cost: O(Bézier elements · IEN · 64), parallel per element. Progress: ticks per zone element
+//! the input mesh) and the control-point optimisation ([`crate::bezier::optimize`]: the
+//! global untangling of [`crate::bezier::untangle`], `spline.untangle_rounds` > 0, then the
+//! per-node LP sweeps, `spline.optimize_sweeps` > 0) has moved interior ones to raise the
+//! worst sample scaled Jacobian of the Bézier elements (boundary copies stay).
+//!
+//! After each optimisation pass the certificate of `certify_jacobians`
+//! (`jacobians.certificate_depth`) runs on every element. Where it fails, its failure points
+//! ([`crate::bezier::jacobian::witnesses`]) become samples of the element
+//! ([`SampleData::add_witnesses`]), so the next pass sees folds that lie between the standard
+//! samples (on fish_2674 they sit on element edges and faces). An element negative at a
+//! sample, or failing again after a pass with witnesses, also puts its fitted boundary points
+//! back towards the T-mesh positions (on the surface, where the paper has them): half of the
+//! fit at a point's first retreat, all of it at its second, at most
+//! [`crate::bezier::fit_boundary::MAX_RETREATS`] retreats. Then the optimisation runs again
+//! from there (only the elements whose points moved are re-sampled), at most [`MAX_PASSES`]
+//! passes in all. A re-run replaces the previous Bézier entities.
+//!
+//! Cost: O(Bézier elements · IEN · 64), parallel per element, plus one certificate of every
+//! element per pass after the first. Progress: ticks per zone element
 //! in every zone round, per T-mesh element (Step A) and per Bézier element (rational form).
 
 use glam::DVec3;
@@ -30,11 +37,12 @@ use hecs::Entity;
 
 use crate::access::Data;
 use crate::bezier::fit_boundary::{fit_boundary, TargetMesh, MAX_RETREATS};
-use crate::bezier::jacobian::classify;
+use crate::bezier::jacobian::witnesses;
 use crate::bezier::optimize::{
-    moved_points, optimize_control_points, ControlNet, FitConfig, FitReport, SampleData, SplineCell,
+    moved_points, optimize_control_points, ControlNet, FitConfig, FitReport, SampleData,
+    SplineCell, MAX_WITNESSES,
 };
-use crate::bezier::{CertificateClass, RationalBezier};
+use crate::bezier::RationalBezier;
 use crate::components::{BezierCell, BezierGeometry, BezierOperator};
 use crate::config::Config;
 use crate::error::StageError;
@@ -44,6 +52,10 @@ use crate::resources::{QualityMesh, SplineFit, TSplineModel};
 use crate::stage::{Ctx, StageDesc, StageId, StageKind, StageReport};
 use crate::tspline::TSplineError;
 use crate::tspline::{extract_with_progress, BezierElement};
+
+/// Optimisation passes at most: the first, then one after each round of witnesses and
+/// retreats.
+pub const MAX_PASSES: u32 = 6;
 
 /// Descriptor.
 pub const DESC: StageDesc = StageDesc {
@@ -142,6 +154,8 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
     let mut samples = SampleData::new(&cells, &weights, &control);
     // Per control point: how many retreats moved it.
     let mut steps = vec![0u8; control.len()];
+    let depth = ctx.config.jacobians.certificate_depth;
+    let mut passes = 0u32;
     let mut report;
     loop {
         report = optimize(
@@ -156,54 +170,69 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
             &fit,
             &mut samples,
         );
-        // The interior could not unfold every element against the fitted boundary: put the
-        // fitted points of the elements still negative at a sample, or not certified
-        // positive, back where the paper has them (on the surface), then optimise again
-        // from there.
-        if boundary.retreats >= MAX_RETREATS || boundary.fitted_points == 0 {
+        passes += 1;
+        if passes >= MAX_PASSES {
             break;
         }
-        let failing = failing_elements(
-            &extraction.elements,
-            &weights,
-            &control,
-            samples.worst(),
-            fit.target,
-            ctx.config.jacobians.certificate_depth,
-        );
+        let failing = failing_elements(&extraction.elements, &weights, &control, depth);
         if failing.is_empty() {
             break;
         }
-        // A fitted point goes half of its fit back at its first retreat and all the way at
-        // its second (the fit is kept where half of it suffices).
-        let before = control.clone();
-        let mut reverted = 0u64;
-        for &e in &failing {
-            for &f in cells[e].functions {
-                let f = f as usize;
-                if movable[f] || control[f] == tmesh_control[f] || control[f] != before[f] {
-                    continue;
-                }
-                steps[f] += 1;
-                control[f] = if steps[f] >= 2 {
-                    tmesh_control[f]
-                } else {
-                    tmesh_control[f] + 0.5 * (control[f] - tmesh_control[f])
-                };
-                reverted += 1;
+        // The certificate's failure points become samples of their elements, so the next
+        // pass sees the folds between the standard samples. An element negative at a sample,
+        // or failing again at new points after a pass with witnesses, puts the fitted points
+        // it has back towards where the paper has them (on the surface).
+        let mut retreating: Vec<usize> = Vec::new();
+        let mut witnessed = 0usize;
+        for (e, points) in &failing {
+            let e = *e;
+            let negative = samples.worst()[e] < 0.0 || samples.worst()[e].is_nan();
+            let had = !samples.witnesses(e).is_empty();
+            if samples.add_witnesses(&cells, &weights, &control, e, points) {
+                witnessed += 1;
+            }
+            if negative || had {
+                retreating.push(e);
             }
         }
-        if reverted == 0 {
+        let mut reverted = 0u64;
+        if boundary.retreats < MAX_RETREATS && boundary.fitted_points > 0 {
+            // A fitted point goes half of its fit back at its first retreat and all the way
+            // at its second (the fit is kept where half of it suffices).
+            let before = control.clone();
+            for &e in &retreating {
+                for &f in cells[e].functions {
+                    let f = f as usize;
+                    if movable[f] || control[f] == tmesh_control[f] || control[f] != before[f] {
+                        continue;
+                    }
+                    steps[f] += 1;
+                    control[f] = if steps[f] >= 2 {
+                        tmesh_control[f]
+                    } else {
+                        tmesh_control[f] + 0.5 * (control[f] - tmesh_control[f])
+                    };
+                    reverted += 1;
+                }
+            }
+            if reverted > 0 {
+                boundary.retreats += 1;
+                boundary.reverted_points += reverted;
+                // Only the elements the retreated points enter have new samples.
+                samples.refresh_changed(&cells, &weights, &control, &before);
+            }
+        }
+        // Witnesses alone change nothing without an optimisation to use them.
+        let optimising = fit.max_sweeps > 0 || fit.untangle.max_rounds > 0;
+        if reverted == 0 && (witnessed == 0 || !optimising) {
             break;
         }
-        boundary.retreats += 1;
-        boundary.reverted_points += reverted;
-        // Only the elements the retreated points enter have new samples.
-        samples.refresh_changed(&cells, &weights, &control, &before);
     }
     // Over all passes: which control points differ from the T-mesh nodes.
     boundary.fitted_points = moved_points(&control, &tmesh_control, |f| !movable[f]).0;
     report.moved_nodes = moved_points(&control, &tmesh_control, |f| movable[f]).0;
+    report.passes = passes;
+    report.witnessed_elements = samples.witnessed_elements() as u64;
     drop(cells);
     if report.moved_nodes > 0 || boundary.fitted_points > 0 {
         // The rational Bézier form of the moved control points (the operators are unchanged).
@@ -258,32 +287,26 @@ fn geometry(
     RationalBezier::from_extraction(&b.operator, &w, &rows)
 }
 
-/// The elements a retreat works on: negative (or NaN) at a sample, or, among those whose
-/// worst sample is below `below`, not certified positive by the certificate of
-/// `certify_jacobians` at `depth` (the samples miss folds between them; the certificate
-/// runs only where the samples are poor, a few hundred elements).
+/// The elements the certificate of `certify_jacobians` (at `depth`) does not prove positive,
+/// each with its failure points ([`witnesses`], lowest first; empty when its rational form
+/// cannot be built). Every element is certified: the folds the samples miss are in
+/// elements whose samples are good.
 fn failing_elements(
     elements: &[BezierElement],
     weights: &[f64],
     control: &[DVec3],
-    worst: &[f64],
-    below: f64,
     depth: u32,
-) -> Vec<usize> {
-    let poor: Vec<usize> = (0..elements.len())
-        .filter(|&e| worst[e] < below || worst[e].is_nan())
-        .collect();
-    let failing = par::map(&poor, |&e| {
-        if worst[e] < 0.0 || worst[e].is_nan() {
-            return true;
-        }
-        geometry(&elements[e], weights, control).map_or(true, |element| {
-            classify(&element, depth).1 != CertificateClass::CertifiedPositive
+) -> Vec<(usize, Vec<DVec3>)> {
+    let all: Vec<usize> = (0..elements.len()).collect();
+    let found = par::map(&all, |&e| {
+        geometry(&elements[e], weights, control).map_or(Some(Vec::new()), |element| {
+            let w = witnesses(&element, depth, MAX_WITNESSES);
+            (!w.is_empty()).then_some(w)
         })
     });
-    poor.into_iter()
-        .zip(failing)
-        .filter_map(|(e, f)| f.then_some(e))
+    all.into_iter()
+        .zip(found)
+        .filter_map(|(e, w)| w.map(|w| (e, w)))
         .collect()
 }
 

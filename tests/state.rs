@@ -627,10 +627,10 @@ fn wrong_versions_and_magics_are_named() {
     }
     // Only the first 12 bytes are needed to name the version; the writer is unknown then.
     let mut short = good[..12].to_vec();
-    short[8] = 9;
+    short[8..12].copy_from_slice(&(v + 1).to_le_bytes());
     match state_error(&short) {
         StateError::UnsupportedVersion { found, writer, .. } => {
-            assert_eq!((found, writer.as_str()), (9, "unknown"))
+            assert_eq!((found, writer.as_str()), (v + 1, "unknown"))
         }
         other => panic!("{other:?}"),
     }

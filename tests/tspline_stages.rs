@@ -481,12 +481,10 @@ fn the_boundary_rows_evaluate_the_cancelled_boundary_faces() {
     );
     // Only the boundary fitting moves boundary copies: exactly its fitted points.
     assert_eq!(moved_boundary_copies(&e) as u64, b.fitted_points, "{b:?}");
-    // The retreat stops before its limit only when no element that keeps a fitted point is
-    // negative or, below the optimisation's target, not certified positive (the Gauss
-    // points are among the optimiser's samples, so a Gauss value below the target means a
-    // sample below it).
+    // The passes stop before their limits (retreats, passes) only when no element that
+    // keeps a fitted point is not certified positive (such an element gains witness points
+    // or, failing again, retreats).
     let fitted = fitted_functions(&e);
-    let target = e.config().spline.optimize_target;
     let mut failing_with_fitted = 0;
     for (op, q) in e
         .world()
@@ -495,15 +493,27 @@ fn the_boundary_rows_evaluate_the_cancelled_boundary_faces() {
     {
         let certified =
             CertificateClass::from_code(q.certificate) == CertificateClass::CertifiedPositive;
-        let poor = q.gauss_min < target || q.gauss_min.is_nan();
-        if poor && !certified && op.functions.iter().any(|&f| fitted[f as usize]) {
+        if !certified && op.functions.iter().any(|&f| fitted[f as usize]) {
             failing_with_fitted += 1;
         }
     }
-    eprintln!("coarse duck boundary fitting: {b:?}; failing elements with fitted points: {failing_with_fitted}");
+    let passes = fit.report.passes;
+    eprintln!(
+        "coarse duck boundary fitting: {b:?}; passes {passes}, witnessed elements {}; \
+         failing elements with fitted points: {failing_with_fitted}",
+        fit.report.witnessed_elements
+    );
     assert!(
-        failing_with_fitted == 0 || b.retreats == tsolid::bezier::fit_boundary::MAX_RETREATS,
-        "{failing_with_fitted} {b:?}"
+        (1..=tsolid::systems::extract_bezier::MAX_PASSES).contains(&passes),
+        "{:?}",
+        fit.report
+    );
+    assert!(
+        failing_with_fitted == 0
+            || b.retreats == tsolid::bezier::fit_boundary::MAX_RETREATS
+            || passes == tsolid::systems::extract_bezier::MAX_PASSES,
+        "{failing_with_fitted} {b:?} {:?}",
+        fit.report
     );
     let diagonal = res.input_mesh.diagonal();
     let weights = vec![1.0; fit.control.len()];

@@ -379,6 +379,122 @@ fn classify_box(
     result
 }
 
+/// Where the certificate of `element` (cancelled zero faces as in [`classify`]) at
+/// `max_depth` fails to prove det J > 0: up to `max` points of [0,1]³, lowest first, at
+/// least [`WITNESS_SPACING`] apart (per coordinate). A box with a corner below the margin
+/// gives that corner (a value of det J·W⁴ there: the element is inverted at it); an
+/// inconclusive box at the deepest level gives the Greville point of its smallest
+/// coefficient (where the polynomial is lowest, to the control polygon's accuracy). Every
+/// point is clamped to [`WITNESS_INSET`, 1 − `WITNESS_INSET`] so a sample there stays off
+/// zero-weight faces. Empty when the element is certified positive.
+pub fn witnesses(element: &RationalBezier, max_depth: u32, max: usize) -> Vec<DVec3> {
+    let (element, _) = element
+        .cancel_zero_faces()
+        .unwrap_or_else(|_| (element.clone(), [[false; 2]; 3]));
+    let numerator = det_numerator(&element);
+    let margin = CERTIFICATE_MARGIN * numerator.coeffs.iter().fold(0.0f64, |m, c| m.max(c.abs()));
+    let mut found: Vec<(f64, DVec3)> = Vec::new();
+    collect_witnesses(
+        numerator,
+        DVec3::ZERO,
+        1.0,
+        0,
+        max_depth,
+        margin,
+        &mut found,
+    );
+    found.sort_by(|a, b| {
+        let key = |w: &(f64, DVec3)| [w.0, w.1.x, w.1.y, w.1.z];
+        let (ka, kb) = (key(a), key(b));
+        ka.iter()
+            .zip(&kb)
+            .map(|(x, y)| x.total_cmp(y))
+            .find(|o| o.is_ne())
+            .unwrap_or(std::cmp::Ordering::Equal)
+    });
+    let mut out: Vec<DVec3> = Vec::new();
+    for (_, p) in found {
+        let p = p.clamp(
+            DVec3::splat(WITNESS_INSET),
+            DVec3::splat(1.0 - WITNESS_INSET),
+        );
+        if out.len() < max
+            && out
+                .iter()
+                .all(|q| (*q - p).abs().max_element() >= WITNESS_SPACING)
+        {
+            out.push(p);
+        }
+    }
+    out
+}
+
+/// Smallest per-coordinate distance between two witness points of one element.
+pub const WITNESS_SPACING: f64 = 0.05;
+
+/// Distance of a witness point from the element's faces (the optimiser's near-corner
+/// samples sit at the same inset).
+pub const WITNESS_INSET: f64 = 0.002;
+
+/// The witness search of [`witnesses`] on the box `lo + [0, size]³`.
+fn collect_witnesses(
+    t: Tensor,
+    lo: DVec3,
+    size: f64,
+    depth: u32,
+    max_depth: u32,
+    margin: f64,
+    found: &mut Vec<(f64, DVec3)>,
+) {
+    let corners = t.corners();
+    let mut inverted = false;
+    for (c, &v) in corners.iter().enumerate() {
+        if v < -margin {
+            inverted = true;
+            let offset = DVec3::new((c & 1) as f64, ((c >> 1) & 1) as f64, ((c >> 2) & 1) as f64);
+            found.push((v, lo + size * offset));
+        }
+    }
+    if inverted || t.min_coeff() > margin {
+        return;
+    }
+    if depth >= max_depth {
+        let [p0, p1, p2] = t.degrees;
+        let (mut best, mut at) = (f64::INFINITY, [0usize; 3]);
+        let mut idx = 0;
+        for k in 0..=p2 {
+            for j in 0..=p1 {
+                for i in 0..=p0 {
+                    if t.coeffs[idx] < best {
+                        best = t.coeffs[idx];
+                        at = [i, j, k];
+                    }
+                    idx += 1;
+                }
+            }
+        }
+        let greville = DVec3::new(
+            at[0] as f64 / p0 as f64,
+            at[1] as f64 / p1 as f64,
+            at[2] as f64 / p2 as f64,
+        );
+        found.push((best, lo + size * greville));
+        return;
+    }
+    let half = 0.5 * size;
+    let (x0, x1) = t.subdivide(0);
+    for (a, half_x) in [x0, x1].into_iter().enumerate() {
+        let (y0, y1) = half_x.subdivide(1);
+        for (b, half_y) in [y0, y1].into_iter().enumerate() {
+            let (z0, z1) = half_y.subdivide(2);
+            for (c, child) in [z0, z1].into_iter().enumerate() {
+                let child_lo = lo + half * DVec3::new(a as f64, b as f64, c as f64);
+                collect_witnesses(child, child_lo, half, depth + 1, max_depth, margin, found);
+            }
+        }
+    }
+}
+
 /// Gauss-point scaled Jacobians and certificate of one element.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ElementQuality {
@@ -536,5 +652,29 @@ mod tests {
             assert!((j + 1.0).abs() < 1e-14);
         }
         assert_eq!(certify(&e, 2).class, CertificateClass::ProvenInverted);
+    }
+
+    #[test]
+    fn witnesses_are_where_the_certificate_fails() {
+        assert!(witnesses(&lattice(DVec3::new), 2, 8).is_empty());
+        // Mirrored: inverted everywhere; the 8 corners (inset) come first, spaced apart.
+        let mirrored = lattice(|x, y, z| DVec3::new(-x, y, z));
+        let w = witnesses(&mirrored, 2, 8);
+        assert_eq!(w.len(), 8);
+        for p in &w {
+            assert!(p.min_element() >= WITNESS_INSET && p.max_element() <= 1.0 - WITNESS_INSET);
+            assert!(scaled_jacobian(mirrored.eval_with_jacobian(*p).1) < 0.0);
+        }
+        // Folded near the face s₀ = 0 only (x control points 0, −0.05, 0.6, 1: ∂x/∂s₀ < 0
+        // for s₀ below ≈ 0.04): the points are there.
+        let folded = lattice(|x, y, z| {
+            let xs = [0.0, -0.05, 0.6, 1.0];
+            DVec3::new(xs[(3.0 * x).round() as usize], y, z)
+        });
+        let w = witnesses(&folded, 2, 4);
+        assert!(!w.is_empty() && w.len() <= 4);
+        for p in &w {
+            assert!(p.x < 0.1, "{p}");
+        }
     }
 }

@@ -44,11 +44,14 @@
 //! control points near the poor elements jointly (config `spline.untangle_*`); the LP
 //! sweeps start from where it left them.
 //!
-//! Samples per Bézier element (24): the 8 Gauss points of the 2-point rule (Table 1's
+//! Samples per Bézier element ([`NS`] = 48): the 8 Gauss points of the 2-point rule (Table 1's
 //! measure), the 8 points of the outermost abscissae of the 4-point rule (0.069, 0.931), and
 //! 8 points at 0.002 / 0.998 near the corners, where the certificate found the inversions the
 //! inner samples miss (duck_319 after the untangling: 52 proven-inverted elements with the
-//! first 16 samples, 8 with all 24).
+//! first 16 samples, 8 with all 24), then 4 near each face (48 in all). An element the
+//! certificate did not prove positive after a pass carries up to [`MAX_WITNESSES`] witness
+//! points ([`crate::bezier::jacobian::witnesses`]: where it failed) in place of its outer
+//! 4-point samples ([`WITNESS_SLOTS`], [`SampleData::add_witnesses`]).
 
 use glam::{DMat3, DVec3};
 
@@ -142,6 +145,12 @@ pub struct FitReport {
     pub untangle_rounds: u32,
     /// Elements with a negative sample after the untangling, before the LP sweeps.
     pub untangle_negative_after: u64,
+    /// Optimisation passes the stage ran (the figures above are those of the last; the
+    /// stage runs another after each round of certificate witnesses and retreats).
+    pub passes: u32,
+    /// Elements sampled at certificate witness points (where the certificate failed after a
+    /// pass) as well as at the standard samples.
+    pub witnessed_elements: u64,
 }
 
 /// The control net the guard watches: its virtual-hex topology, the map from spline node to
@@ -233,7 +242,7 @@ impl ControlNet<'_> {
 }
 
 /// Number of samples per element.
-pub(super) const NS: usize = 48;
+pub const NS: usize = 48;
 
 /// The samples: 2-point Gauss–Legendre, the outer 4-point points, points near the 8
 /// corners, then 4 points near each of the 6 faces (tangential ¼, ¾).
@@ -269,16 +278,29 @@ fn samples() -> [DVec3; NS] {
     out
 }
 
-/// Bernstein values and gradients of the 64 tricubic functions at the samples.
+/// The sample slots an element's witness points take (the outer 4-point samples): an
+/// element the certificate did not prove positive is sampled where it failed instead.
+pub const WITNESS_SLOTS: std::ops::Range<usize> = 8..16;
+
+/// Witness points per element (the size of [`WITNESS_SLOTS`]).
+pub const MAX_WITNESSES: usize = 8;
+
+/// Bernstein values and gradients of the 64 tricubic functions at the samples: the
+/// [`NS`] standard ones, then per witness set its [`MAX_WITNESSES`] slot points.
 pub(super) struct Table {
     value: Vec<[f64; 64]>,
     grad: Vec<[[f64; 64]; 3]>,
 }
 
-pub(super) fn table() -> Table {
-    let mut value = Vec::with_capacity(NS);
-    let mut grad = Vec::with_capacity(NS);
-    for s in samples() {
+impl Table {
+    fn push(&mut self, s: DVec3) {
+        let (v, g) = Table::entry(s);
+        self.value.push(v);
+        self.grad.push(g);
+    }
+
+    /// Values and gradients of the 64 Bernstein polynomials at `s`.
+    fn entry(s: DVec3) -> ([f64; 64], [[f64; 64]; 3]) {
         let b = [s.x, s.y, s.z].map(bernstein::cubic_with_derivative);
         let mut v = [0.0; 64];
         let mut g = [[0.0; 64]; 3];
@@ -293,10 +315,29 @@ pub(super) fn table() -> Table {
                 }
             }
         }
-        value.push(v);
-        grad.push(g);
+        (v, g)
     }
-    Table { value, grad }
+
+    /// The table entry of sample `q` of an element with witness set `set` (0: none).
+    pub(super) fn index(set: u32, q: usize) -> usize {
+        if set == 0 || !WITNESS_SLOTS.contains(&q) {
+            q
+        } else {
+            NS + (set as usize - 1) * MAX_WITNESSES + (q - WITNESS_SLOTS.start)
+        }
+    }
+}
+
+/// The table of the standard samples (no witness sets).
+pub(super) fn table() -> Table {
+    let mut t = Table {
+        value: Vec::with_capacity(NS),
+        grad: Vec::with_capacity(NS),
+    };
+    for s in samples() {
+        t.push(s);
+    }
+    t
 }
 
 /// Value and gradient of one operator row at sample `q`.
@@ -323,14 +364,17 @@ pub(super) struct Sample {
     pub(super) j: DMat3,
 }
 
+/// The samples of one element whose witness set is `set` (0: the standard samples).
 pub(super) fn element_samples(
     t: &Table,
     cell: &SplineCell<'_>,
+    set: u32,
     weights: &[f64],
     control: &[DVec3],
 ) -> [Sample; NS] {
     std::array::from_fn(|q| {
         let (mut w, mut dw, mut h, mut dh) = (0.0, DVec3::ZERO, DVec3::ZERO, [DVec3::ZERO; 3]);
+        let q = Table::index(set, q);
         for (r, &f) in cell.functions.iter().enumerate() {
             let (n, g) = row_at(t, &cell.operator[64 * r..64 * r + 64], q);
             let wf = weights[f as usize];
@@ -383,9 +427,8 @@ pub fn optimize_control_points(
     cfg: &FitConfig,
     samples: &mut SampleData,
 ) -> FitReport {
-    let t = table();
     let start: Vec<DVec3> = control.to_vec();
-    let SampleData { data, worst } = samples;
+    let worst = &samples.worst;
     let below = |v: f64| v < cfg.target || v.is_nan();
     let count_negative = |w: &[f64]| w.iter().filter(|&&v| v < 0.0 || v.is_nan()).count() as u64;
     let count_below = |w: &[f64]| w.iter().filter(|&&v| below(v)).count() as u64;
@@ -404,8 +447,9 @@ pub fn optimize_control_points(
             weights,
             movable,
             incident: &incident,
-            table: &t,
-            data,
+            table: &samples.table,
+            set: &samples.set,
+            data: &samples.data,
             worst,
         },
         control,
@@ -417,7 +461,14 @@ pub fn optimize_control_points(
     if untangled.rounds > 0 {
         samples.refresh_changed(cells, weights, control, &start);
     }
-    let SampleData { data, worst } = samples;
+    let SampleData {
+        data,
+        worst,
+        table: t,
+        set,
+        ..
+    } = samples;
+    let (t, set): (&Table, &[u32]) = (t, set);
     // The control net in its own order (the guard's positions).
     let mut net_pos: Vec<DVec3> = net.as_ref().map_or(Vec::new(), |n| n.positions(control));
     // Skip bookkeeping: a counter of accepted moves, the count at which each element last
@@ -468,7 +519,7 @@ pub fn optimize_control_points(
                         let row = &cell.operator[64 * r as usize..64 * r as usize + 64];
                         let d = &data[e as usize];
                         std::array::from_fn(|q| {
-                            let (n, g) = row_at(&t, row, q);
+                            let (n, g) = row_at(t, row, Table::index(set[e as usize], q));
                             let s = &d[q];
                             wa * (g * s.w - n * s.dw) / (s.w * s.w)
                         })
@@ -642,24 +693,107 @@ pub fn optimize_control_points(
 /// its [`NS`] samples and their worst scaled Jacobian. [`optimize_control_points`] starts
 /// from it and leaves it at the control points it returns, so a caller that changes a few
 /// control points between passes recomputes only the elements they enter
-/// ([`SampleData::refresh_changed`]).
+/// ([`SampleData::refresh_changed`]). An element may carry witness points
+/// ([`SampleData::add_witnesses`]: where the certificate failed) in its
+/// [`WITNESS_SLOTS`]; they stay with it across passes.
 pub struct SampleData {
     data: Vec<[Sample; NS]>,
     worst: Vec<f64>,
+    table: Table,
+    /// Per element: its witness set (0: none; set `k` holds `witnesses[k − 1]`).
+    set: Vec<u32>,
+    witnesses: Vec<Vec<DVec3>>,
 }
 
 impl SampleData {
     /// The samples of every element of `cells` at `control` (parallel over elements).
     pub fn new(cells: &[SplineCell<'_>], weights: &[f64], control: &[DVec3]) -> Self {
         let t = table();
-        let data: Vec<[Sample; NS]> = par::map(cells, |c| element_samples(&t, c, weights, control));
+        let data: Vec<[Sample; NS]> =
+            par::map(cells, |c| element_samples(&t, c, 0, weights, control));
         let worst = data.iter().map(sample_worst).collect();
-        SampleData { data, worst }
+        SampleData {
+            data,
+            worst,
+            table: t,
+            set: vec![0; cells.len()],
+            witnesses: Vec::new(),
+        }
     }
 
     /// Per element: its worst sample scaled Jacobian.
     pub fn worst(&self) -> &[f64] {
         &self.worst
+    }
+
+    /// The witness points element `e` is sampled at (empty: none).
+    pub fn witnesses(&self, e: usize) -> &[DVec3] {
+        match self.set.get(e) {
+            Some(&k) if k > 0 => &self.witnesses[k as usize - 1],
+            _ => &[],
+        }
+    }
+
+    /// Elements that carry witness points.
+    pub fn witnessed_elements(&self) -> usize {
+        self.witnesses.len()
+    }
+
+    /// Samples element `e` also at `points` (parametric, in [0,1]³, lowest first): they
+    /// take its [`WITNESS_SLOTS`] ahead of the witnesses it has (those within
+    /// [`crate::bezier::jacobian::WITNESS_SPACING`] of a new one go), at most
+    /// [`MAX_WITNESSES`]; the slots left over keep their standard samples. Re-samples the
+    /// element at `control`; returns whether its witnesses changed.
+    pub fn add_witnesses(
+        &mut self,
+        cells: &[SplineCell<'_>],
+        weights: &[f64],
+        control: &[DVec3],
+        e: usize,
+        points: &[DVec3],
+    ) -> bool {
+        let spacing = crate::bezier::jacobian::WITNESS_SPACING;
+        let old = self.witnesses(e);
+        let mut merged: Vec<DVec3> = points.iter().copied().take(MAX_WITNESSES).collect();
+        for &p in old {
+            if merged.len() < MAX_WITNESSES
+                && merged
+                    .iter()
+                    .all(|q| (*q - p).abs().max_element() >= spacing)
+            {
+                merged.push(p);
+            }
+        }
+        if merged.is_empty() || merged.as_slice() == old {
+            return false;
+        }
+        let standard = samples();
+        let slot_points: Vec<DVec3> = WITNESS_SLOTS
+            .enumerate()
+            .map(|(i, q)| merged.get(i).copied().unwrap_or(standard[q]))
+            .collect();
+        let k = match self.set[e] {
+            0 => {
+                self.witnesses.push(merged);
+                for p in slot_points {
+                    self.table.push(p);
+                }
+                self.witnesses.len() as u32
+            }
+            k => {
+                self.witnesses[k as usize - 1] = merged;
+                let base = Table::index(k, WITNESS_SLOTS.start);
+                for (i, p) in slot_points.into_iter().enumerate() {
+                    (self.table.value[base + i], self.table.grad[base + i]) = Table::entry(p);
+                }
+                k
+            }
+        };
+        self.set[e] = k;
+        let d = element_samples(&self.table, &cells[e], k, weights, control);
+        self.worst[e] = sample_worst(&d);
+        self.data[e] = d;
+        true
     }
 
     /// Recomputes the elements with a function whose control point differs between
@@ -679,9 +813,9 @@ impl SampleData {
                     .any(|&f| control[f as usize] != before[f as usize])
             })
             .collect();
-        let t = table();
+        let (t, set) = (&self.table, &self.set);
         let fresh = par::map(&changed, |&e| {
-            element_samples(&t, &cells[e as usize], weights, control)
+            element_samples(t, &cells[e as usize], set[e as usize], weights, control)
         });
         for (&e, d) in changed.iter().zip(fresh) {
             self.worst[e as usize] = sample_worst(&d);
@@ -869,5 +1003,74 @@ pub(super) mod tests {
             let affine = j.determinant() + c.dot(d);
             assert!((exact - affine).abs() <= 1e-12 * exact.abs().max(1.0));
         }
+    }
+
+    #[test]
+    fn a_fold_between_the_samples_is_found_by_its_witnesses_and_untangled() {
+        let (functions, operator, mut control) = lattice();
+        // The two inner points of the edge η = ζ = 0 pushed into the element past the next
+        // row: det J < 0 along the middle of that edge, where no standard sample is.
+        for n in [1usize, 2] {
+            control[n].y += 0.5;
+        }
+        let cells = [SplineCell {
+            functions: &functions,
+            operator: &operator,
+        }];
+        let weights = [1.0; 64];
+        let movable: Vec<bool> = (0..64).map(|n| !corner(n)).collect();
+        let element = |c: &[DVec3]| {
+            crate::bezier::RationalBezier::from_extraction(&operator, &weights, c)
+                .expect("valid element")
+        };
+        let mut samples = SampleData::new(&cells, &weights, &control);
+        assert!(samples.worst()[0] > 0.5, "{}", samples.worst()[0]);
+        let found = crate::bezier::jacobian::witnesses(&element(&control), 2, MAX_WITNESSES);
+        assert!(!found.is_empty());
+        let at = |c: &[DVec3], p: DVec3| scaled_jacobian(element(c).eval_with_jacobian(p).1);
+        assert!(at(&control, found[0]) < 0.0, "{found:?}");
+        // The optimiser does not see the fold from the standard samples.
+        let run = |control: &mut Vec<DVec3>, samples: &mut SampleData| {
+            optimize_control_points(
+                &cells,
+                &weights,
+                control,
+                &movable,
+                &[1.0 / 3.0; 64],
+                None,
+                3f64.sqrt(),
+                &config(),
+                samples,
+            )
+        };
+        assert_eq!(run(&mut control, &mut samples).moves, 0);
+        // With the witnesses in its slots it does, and takes them above the target; the
+        // stage's loop (witnesses, optimise) ends with the element certified.
+        assert!(samples.add_witnesses(&cells, &weights, &control, 0, &found));
+        assert_eq!(samples.witnesses(0), found.as_slice());
+        assert!(samples.worst()[0] < 0.0);
+        assert!(!samples.add_witnesses(&cells, &weights, &control, 0, &found));
+        for _ in 0..3 {
+            let report = run(&mut control, &mut samples);
+            assert!(report.moves > 0 || report.sweeps == 0, "{report:?}");
+            let found = crate::bezier::jacobian::witnesses(&element(&control), 2, MAX_WITNESSES);
+            if found.is_empty() {
+                break;
+            }
+            samples.add_witnesses(&cells, &weights, &control, 0, &found);
+        }
+        let cert = crate::bezier::jacobian::certify(&element(&control), 2);
+        assert_eq!(
+            cert.class,
+            crate::bezier::CertificateClass::CertifiedPositive
+        );
+        for p in samples.witnesses(0) {
+            assert!(at(&control, *p) >= 0.2 - 1e-9, "{p} {}", at(&control, *p));
+        }
+        // The sample data (updated move by move) is that of the element at the control
+        // points it ends with, witnesses included.
+        let mut again = SampleData::new(&cells, &weights, &control);
+        again.add_witnesses(&cells, &weights, &control, 0, samples.witnesses(0));
+        assert!((again.worst()[0] - samples.worst()[0]).abs() < 1e-12);
     }
 }

@@ -163,14 +163,16 @@ pub fn untangle_control_points(
     cfg: &SplineUntangle,
 ) -> UntangleOutcome {
     let t = table();
-    let data = par::map(cells, |c| element_samples(&t, c, weights, control));
+    let data = par::map(cells, |c| element_samples(&t, c, 0, weights, control));
     let worst: Vec<f64> = data.iter().map(sample_worst).collect();
+    let set = vec![0; cells.len()];
     let problem = SplineProblem {
         cells,
         weights,
         movable,
         incident,
         table: &t,
+        set: &set,
         data: &data,
         worst: &worst,
     };
@@ -185,6 +187,8 @@ pub(super) struct SplineProblem<'a> {
     pub(super) movable: &'a [bool],
     pub(super) incident: &'a [Vec<(u32, u32)>],
     pub(super) table: &'a Table,
+    /// Per element: its witness set ([`Table::index`]).
+    pub(super) set: &'a [u32],
     pub(super) data: &'a [[Sample; NS]],
     pub(super) worst: &'a [f64],
 }
@@ -202,6 +206,7 @@ pub(super) fn untangle_samples(
         movable,
         incident,
         table: t,
+        set,
         data,
         worst,
     } = *p;
@@ -241,7 +246,7 @@ pub(super) fn untangle_samples(
                 let row = &cell.operator[64 * r..64 * r + 64];
                 let wf = weights[f as usize];
                 let g: [DVec3; NS] = std::array::from_fn(|q| {
-                    let (n, g) = row_at(t, row, q);
+                    let (n, g) = row_at(t, row, Table::index(set[e as usize], q));
                     let s = &d[q];
                     wf * (g * s.w - n * s.dw) / (s.w * s.w)
                 });
@@ -450,7 +455,7 @@ mod tests {
             functions,
             operator,
         };
-        element_samples(&t, &cell, &[1.0; 64], control)
+        element_samples(&t, &cell, 0, &[1.0; 64], control)
             .iter()
             .map(|s| scaled_jacobian(s.j))
             .fold(f64::INFINITY, f64::min)
@@ -524,7 +529,7 @@ mod tests {
             functions: &functions,
             operator: &operator,
         };
-        let d = element_samples(&t, &cell, &[1.0; 64], &control);
+        let d = element_samples(&t, &cell, 0, &[1.0; 64], &control);
         // Three moving functions, blocks 0..3.
         let moving = [1usize, 21, 42];
         let grads: Vec<[DVec3; NS]> = moving

@@ -1,0 +1,68 @@
+//! Where the Bézier elements that the certificate does not prove positive fold.
+//!
+//! `cargo run --release --example fold_sites -- STATE_FILE [GRID]`: loads a state saved after
+//! a run with the spline stages (`tsolid build MESH --set spline.enabled=true --save-state
+//! S`), certifies every Bézier element at `jacobians.certificate_depth` and, for each one
+//! not certified positive, prints its Gauss-point worst, its class, the smallest scaled
+//! Jacobian on a dense (GRID+1)³ lattice of its parameter box (default GRID 40, points 1e-4
+//! inside the faces) with where it is, the fraction of lattice points that are negative, the
+//! certificate's first witness point and the smallest Bernstein coefficient of det J's
+//! numerator.
+
+use anyhow::Context;
+use glam::DVec3;
+use tsolid::bezier::jacobian::{classify, det_numerator, scaled_jacobian, witnesses};
+use tsolid::bezier::CertificateClass;
+use tsolid::components::{BezierCell, BezierGeometry};
+use tsolid::Engine;
+
+fn main() -> anyhow::Result<()> {
+    let mut args = std::env::args().skip(1);
+    let path = args.next().context("usage: fold_sites STATE_FILE [GRID]")?;
+    let grid: usize = args.next().map_or(Ok(40), |g| g.parse())?;
+    let engine = Engine::load_state(std::fs::File::open(&path).context(path)?)?;
+    let mut cells: Vec<(u32, u32, bool, BezierGeometry)> = engine
+        .world()
+        .query::<(&BezierCell, &BezierGeometry)>()
+        .iter()
+        .map(|(c, g)| (c.order, c.element, c.reconciled, g.clone()))
+        .collect();
+    cells.sort_by_key(|c| c.0);
+    let depth = engine.config().jacobians.certificate_depth;
+    let inset = DVec3::splat(1e-4);
+    for (order, element, zone, g) in &cells {
+        let b = g.to_rational();
+        let (gauss, class) = classify(&b, depth);
+        if class == CertificateClass::CertifiedPositive {
+            continue;
+        }
+        let (bc, _) = b
+            .cancel_zero_faces()
+            .unwrap_or_else(|_| (b.clone(), [[false; 2]; 3]));
+        let mut worst = (f64::INFINITY, DVec3::ZERO);
+        let mut negative = 0usize;
+        for k in 0..=grid {
+            for j in 0..=grid {
+                for i in 0..=grid {
+                    let s = (DVec3::new(i as f64, j as f64, k as f64) / grid as f64)
+                        .clamp(inset, DVec3::ONE - inset);
+                    let v = scaled_jacobian(bc.eval_with_jacobian(s).1);
+                    negative += usize::from(v < 0.0);
+                    if v < worst.0 {
+                        worst = (v, s);
+                    }
+                }
+            }
+        }
+        let witness = witnesses(&b, depth, 1).first().copied();
+        println!(
+            "bezier {order} element {element} zone {zone} gauss {gauss:.4} {class:?} \
+             dense min {:.4} at {:.3} negative {:.5} witness {witness:?} min coefficient {:.3e}",
+            worst.0,
+            worst.1,
+            negative as f64 / ((grid + 1).pow(3)) as f64,
+            det_numerator(&bc).min_coeff()
+        );
+    }
+    Ok(())
+}
