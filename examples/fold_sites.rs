@@ -11,7 +11,9 @@
 
 use anyhow::Context;
 use glam::DVec3;
-use tsolid::bezier::jacobian::{classify, det_numerator, scaled_jacobian, witnesses};
+use tsolid::bezier::jacobian::{
+    cancelled_or_as_is, classify, det_numerator, scaled_jacobian, witnesses,
+};
 use tsolid::bezier::CertificateClass;
 use tsolid::components::{BezierCell, BezierGeometry};
 use tsolid::Engine;
@@ -36,9 +38,7 @@ fn main() -> anyhow::Result<()> {
         if class == CertificateClass::CertifiedPositive {
             continue;
         }
-        let (bc, _) = b
-            .cancel_zero_faces()
-            .unwrap_or_else(|_| (b.clone(), [[false; 2]; 3]));
+        let bc = cancelled_or_as_is(&b);
         let mut worst = (f64::INFINITY, DVec3::ZERO);
         let mut negative = 0usize;
         for k in 0..=grid {

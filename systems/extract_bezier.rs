@@ -297,15 +297,15 @@ fn failing_elements(
     control: &[DVec3],
     depth: u32,
 ) -> Vec<(usize, Vec<DVec3>)> {
-    let all: Vec<usize> = (0..elements.len()).collect();
-    let found = par::map(&all, |&e| {
-        geometry(&elements[e], weights, control).map_or(Some(Vec::new()), |element| {
+    let found = par::map(elements, |b| {
+        geometry(b, weights, control).map_or(Some(Vec::new()), |element| {
             let w = witnesses(&element, depth, MAX_WITNESSES);
             (!w.is_empty()).then_some(w)
         })
     });
-    all.into_iter()
-        .zip(found)
+    found
+        .into_iter()
+        .enumerate()
         .filter_map(|(e, w)| w.map(|w| (e, w)))
         .collect()
 }

@@ -315,13 +315,20 @@ pub fn certify(element: &RationalBezier, max_depth: u32) -> Certificate {
 /// faces cancelled ([`RationalBezier::cancel_zero_faces`]; the element as it is when that
 /// fails).
 pub fn classify(element: &RationalBezier, max_depth: u32) -> (f64, CertificateClass) {
-    let (element, _) = element
-        .cancel_zero_faces()
-        .unwrap_or_else(|_| (element.clone(), [[false; 2]; 3]));
+    let element = cancelled_or_as_is(element);
     let gauss = gauss_scaled_jacobians(&element)
         .into_iter()
         .fold(f64::INFINITY, f64::min);
     (gauss, certify(&element, max_depth).class)
+}
+
+/// The element with its zero-weight boundary faces cancelled
+/// ([`RationalBezier::cancel_zero_faces`]), or the element as it is when that fails: what
+/// [`classify`] and [`witnesses`] examine.
+pub fn cancelled_or_as_is(element: &RationalBezier) -> RationalBezier {
+    element
+        .cancel_zero_faces()
+        .map_or_else(|_| element.clone(), |(cancelled, _)| cancelled)
 }
 
 /// Relative round-off margin of the certificate: a box is positive when every coefficient
@@ -331,6 +338,16 @@ pub const CERTIFICATE_MARGIN: f64 = 1e-12;
 
 /// [`certify`] for a numerator that is already computed.
 pub fn certify_numerator(numerator: Tensor, max_depth: u32) -> Certificate {
+    certify_boxes(numerator, max_depth, None)
+}
+
+/// The certificate's box search; with `witnesses`, it also collects (value, point) where it
+/// fails and then examines every box instead of stopping at the first inverted one.
+fn certify_boxes(
+    numerator: Tensor,
+    max_depth: u32,
+    witnesses: Option<&mut Vec<(f64, DVec3)>>,
+) -> Certificate {
     let min_coefficient = numerator.min_coeff();
     let margin = CERTIFICATE_MARGIN * numerator.coeffs.iter().fold(0.0f64, |m, c| m.max(c.abs()));
     let mut stats = Certificate {
@@ -339,78 +356,122 @@ pub fn certify_numerator(numerator: Tensor, max_depth: u32) -> Certificate {
         depth: 0,
         boxes: 0,
     };
-    stats.class = classify_box(numerator, 0, max_depth, margin, &mut stats);
+    let mut search = BoxSearch {
+        max_depth,
+        margin,
+        stats: &mut stats,
+        witnesses,
+    };
+    let class = search.classify(numerator, DVec3::ZERO, 1.0, 0);
+    stats.class = class;
     stats
 }
 
-fn classify_box(
-    t: Tensor,
-    depth: u32,
+/// What one certificate search carries from box to box.
+struct BoxSearch<'a> {
     max_depth: u32,
     margin: f64,
-    stats: &mut Certificate,
-) -> CertificateClass {
-    stats.boxes += 1;
-    stats.depth = stats.depth.max(depth);
-    if t.corners().iter().any(|&c| c < -margin) {
-        return CertificateClass::ProvenInverted;
-    }
-    if t.min_coeff() > margin {
-        return CertificateClass::CertifiedPositive;
-    }
-    if depth >= max_depth {
-        return CertificateClass::NotCertified;
-    }
-    let mut result = CertificateClass::CertifiedPositive;
-    let (x0, x1) = t.subdivide(0);
-    for half_x in [x0, x1] {
-        let (y0, y1) = half_x.subdivide(1);
-        for half_y in [y0, y1] {
-            let (z0, z1) = half_y.subdivide(2);
-            for child in [z0, z1] {
-                match classify_box(child, depth + 1, max_depth, margin, stats) {
-                    CertificateClass::ProvenInverted => return CertificateClass::ProvenInverted,
-                    CertificateClass::NotCertified => result = CertificateClass::NotCertified,
-                    CertificateClass::CertifiedPositive => {}
+    stats: &'a mut Certificate,
+    witnesses: Option<&'a mut Vec<(f64, DVec3)>>,
+}
+
+impl BoxSearch<'_> {
+    /// The class of the box `lo + [0, size]³` at `depth` whose numerator is `t`.
+    fn classify(&mut self, t: Tensor, lo: DVec3, size: f64, depth: u32) -> CertificateClass {
+        self.stats.boxes += 1;
+        self.stats.depth = self.stats.depth.max(depth);
+        let margin = self.margin;
+        if t.corners().iter().any(|&c| c < -margin) {
+            if let Some(found) = self.witnesses.as_deref_mut() {
+                for (c, &v) in t.corners().iter().enumerate() {
+                    if v < -margin {
+                        let corner = DVec3::new(
+                            (c & 1) as f64,
+                            ((c >> 1) & 1) as f64,
+                            ((c >> 2) & 1) as f64,
+                        );
+                        found.push((v, lo + size * corner));
+                    }
+                }
+            }
+            return CertificateClass::ProvenInverted;
+        }
+        if t.min_coeff() > margin {
+            return CertificateClass::CertifiedPositive;
+        }
+        if depth >= self.max_depth {
+            if let Some(found) = self.witnesses.as_deref_mut() {
+                // The Greville point of the smallest coefficient.
+                let [p0, p1, p2] = t.degrees;
+                let (idx, &best) = t
+                    .coeffs
+                    .iter()
+                    .enumerate()
+                    .fold((0, &f64::INFINITY), |m, c| if *c.1 < *m.1 { c } else { m });
+                let (i, j, k) = (
+                    idx % (p0 + 1),
+                    (idx / (p0 + 1)) % (p1 + 1),
+                    idx / ((p0 + 1) * (p1 + 1)),
+                );
+                let greville = DVec3::new(
+                    i as f64 / p0 as f64,
+                    j as f64 / p1 as f64,
+                    k as f64 / p2 as f64,
+                );
+                found.push((best, lo + size * greville));
+            }
+            return CertificateClass::NotCertified;
+        }
+        let half = 0.5 * size;
+        let mut result = CertificateClass::CertifiedPositive;
+        let (x0, x1) = t.subdivide(0);
+        for (a, half_x) in [x0, x1].into_iter().enumerate() {
+            let (y0, y1) = half_x.subdivide(1);
+            for (b, half_y) in [y0, y1].into_iter().enumerate() {
+                let (z0, z1) = half_y.subdivide(2);
+                for (c, child) in [z0, z1].into_iter().enumerate() {
+                    let child_lo = lo + half * DVec3::new(a as f64, b as f64, c as f64);
+                    match self.classify(child, child_lo, half, depth + 1) {
+                        CertificateClass::ProvenInverted => {
+                            if self.witnesses.is_none() {
+                                return CertificateClass::ProvenInverted;
+                            }
+                            result = CertificateClass::ProvenInverted;
+                        }
+                        CertificateClass::NotCertified => {
+                            if result != CertificateClass::ProvenInverted {
+                                result = CertificateClass::NotCertified;
+                            }
+                        }
+                        CertificateClass::CertifiedPositive => {}
+                    }
                 }
             }
         }
+        result
     }
-    result
 }
 
 /// Where the certificate of `element` (cancelled zero faces as in [`classify`]) at
 /// `max_depth` fails to prove det J > 0: up to `max` points of [0,1]³, lowest first, at
-/// least [`WITNESS_SPACING`] apart (per coordinate). A box with a corner below the margin
-/// gives that corner (a value of det J·W⁴ there: the element is inverted at it); an
-/// inconclusive box at the deepest level gives the Greville point of its smallest
-/// coefficient (where the polynomial is lowest, to the control polygon's accuracy). Every
-/// point is clamped to [`WITNESS_INSET`, 1 − `WITNESS_INSET`] so a sample there stays off
-/// zero-weight faces. Empty when the element is certified positive.
+/// least [`WITNESS_SPACING`] apart (per coordinate, [`spaced_push`]). A box with a corner
+/// below the margin gives that corner (a value of det J·W⁴ there: the element is inverted
+/// at it); an inconclusive box at the deepest level gives the Greville point of its
+/// smallest coefficient (where the polynomial is lowest, to the control polygon's
+/// accuracy). Every point is clamped to [`WITNESS_INSET`, 1 − `WITNESS_INSET`] so a sample
+/// there stays off zero-weight faces. Empty when the element is certified positive.
 pub fn witnesses(element: &RationalBezier, max_depth: u32, max: usize) -> Vec<DVec3> {
-    let (element, _) = element
-        .cancel_zero_faces()
-        .unwrap_or_else(|_| (element.clone(), [[false; 2]; 3]));
-    let numerator = det_numerator(&element);
-    let margin = CERTIFICATE_MARGIN * numerator.coeffs.iter().fold(0.0f64, |m, c| m.max(c.abs()));
     let mut found: Vec<(f64, DVec3)> = Vec::new();
-    collect_witnesses(
-        numerator,
-        DVec3::ZERO,
-        1.0,
-        0,
+    certify_boxes(
+        det_numerator(&cancelled_or_as_is(element)),
         max_depth,
-        margin,
-        &mut found,
+        Some(&mut found),
     );
     found.sort_by(|a, b| {
-        let key = |w: &(f64, DVec3)| [w.0, w.1.x, w.1.y, w.1.z];
-        let (ka, kb) = (key(a), key(b));
-        ka.iter()
-            .zip(&kb)
-            .map(|(x, y)| x.total_cmp(y))
-            .find(|o| o.is_ne())
-            .unwrap_or(std::cmp::Ordering::Equal)
+        (a.0.total_cmp(&b.0))
+            .then(a.1.x.total_cmp(&b.1.x))
+            .then(a.1.y.total_cmp(&b.1.y))
+            .then(a.1.z.total_cmp(&b.1.z))
     });
     let mut out: Vec<DVec3> = Vec::new();
     for (_, p) in found {
@@ -418,15 +479,22 @@ pub fn witnesses(element: &RationalBezier, max_depth: u32, max: usize) -> Vec<DV
             DVec3::splat(WITNESS_INSET),
             DVec3::splat(1.0 - WITNESS_INSET),
         );
-        if out.len() < max
-            && out
-                .iter()
-                .all(|q| (*q - p).abs().max_element() >= WITNESS_SPACING)
-        {
-            out.push(p);
-        }
+        spaced_push(&mut out, p, max);
     }
     out
+}
+
+/// Appends `p` to `points` if they hold fewer than `max` and none is within
+/// [`WITNESS_SPACING`] of it (per coordinate); returns whether it did.
+pub fn spaced_push(points: &mut Vec<DVec3>, p: DVec3, max: usize) -> bool {
+    let apart = points
+        .iter()
+        .all(|q| (*q - p).abs().max_element() >= WITNESS_SPACING);
+    let pushed = points.len() < max && apart;
+    if pushed {
+        points.push(p);
+    }
+    pushed
 }
 
 /// Smallest per-coordinate distance between two witness points of one element.
@@ -435,65 +503,6 @@ pub const WITNESS_SPACING: f64 = 0.05;
 /// Distance of a witness point from the element's faces (the optimiser's near-corner
 /// samples sit at the same inset).
 pub const WITNESS_INSET: f64 = 0.002;
-
-/// The witness search of [`witnesses`] on the box `lo + [0, size]³`.
-fn collect_witnesses(
-    t: Tensor,
-    lo: DVec3,
-    size: f64,
-    depth: u32,
-    max_depth: u32,
-    margin: f64,
-    found: &mut Vec<(f64, DVec3)>,
-) {
-    let corners = t.corners();
-    let mut inverted = false;
-    for (c, &v) in corners.iter().enumerate() {
-        if v < -margin {
-            inverted = true;
-            let offset = DVec3::new((c & 1) as f64, ((c >> 1) & 1) as f64, ((c >> 2) & 1) as f64);
-            found.push((v, lo + size * offset));
-        }
-    }
-    if inverted || t.min_coeff() > margin {
-        return;
-    }
-    if depth >= max_depth {
-        let [p0, p1, p2] = t.degrees;
-        let (mut best, mut at) = (f64::INFINITY, [0usize; 3]);
-        let mut idx = 0;
-        for k in 0..=p2 {
-            for j in 0..=p1 {
-                for i in 0..=p0 {
-                    if t.coeffs[idx] < best {
-                        best = t.coeffs[idx];
-                        at = [i, j, k];
-                    }
-                    idx += 1;
-                }
-            }
-        }
-        let greville = DVec3::new(
-            at[0] as f64 / p0 as f64,
-            at[1] as f64 / p1 as f64,
-            at[2] as f64 / p2 as f64,
-        );
-        found.push((best, lo + size * greville));
-        return;
-    }
-    let half = 0.5 * size;
-    let (x0, x1) = t.subdivide(0);
-    for (a, half_x) in [x0, x1].into_iter().enumerate() {
-        let (y0, y1) = half_x.subdivide(1);
-        for (b, half_y) in [y0, y1].into_iter().enumerate() {
-            let (z0, z1) = half_y.subdivide(2);
-            for (c, child) in [z0, z1].into_iter().enumerate() {
-                let child_lo = lo + half * DVec3::new(a as f64, b as f64, c as f64);
-                collect_witnesses(child, child_lo, half, depth + 1, max_depth, margin, found);
-            }
-        }
-    }
-}
 
 /// Gauss-point scaled Jacobians and certificate of one element.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -752,44 +752,31 @@ impl SampleData {
         e: usize,
         points: &[DVec3],
     ) -> bool {
-        let spacing = crate::bezier::jacobian::WITNESS_SPACING;
         let old = self.witnesses(e);
         let mut merged: Vec<DVec3> = points.iter().copied().take(MAX_WITNESSES).collect();
         for &p in old {
-            if merged.len() < MAX_WITNESSES
-                && merged
-                    .iter()
-                    .all(|q| (*q - p).abs().max_element() >= spacing)
-            {
-                merged.push(p);
-            }
+            crate::bezier::jacobian::spaced_push(&mut merged, p, MAX_WITNESSES);
         }
         if merged.is_empty() || merged.as_slice() == old {
             return false;
         }
+        if self.set[e] == 0 {
+            // A new set: its table entries, written below.
+            self.witnesses.push(Vec::new());
+            self.set[e] = self.witnesses.len() as u32;
+            for _ in WITNESS_SLOTS {
+                self.table.value.push([0.0; 64]);
+                self.table.grad.push([[0.0; 64]; 3]);
+            }
+        }
+        let k = self.set[e];
         let standard = samples();
-        let slot_points: Vec<DVec3> = WITNESS_SLOTS
-            .enumerate()
-            .map(|(i, q)| merged.get(i).copied().unwrap_or(standard[q]))
-            .collect();
-        let k = match self.set[e] {
-            0 => {
-                self.witnesses.push(merged);
-                for p in slot_points {
-                    self.table.push(p);
-                }
-                self.witnesses.len() as u32
-            }
-            k => {
-                self.witnesses[k as usize - 1] = merged;
-                let base = Table::index(k, WITNESS_SLOTS.start);
-                for (i, p) in slot_points.into_iter().enumerate() {
-                    (self.table.value[base + i], self.table.grad[base + i]) = Table::entry(p);
-                }
-                k
-            }
-        };
-        self.set[e] = k;
+        for (i, q) in WITNESS_SLOTS.enumerate() {
+            let p = merged.get(i).copied().unwrap_or(standard[q]);
+            let at = Table::index(k, q);
+            (self.table.value[at], self.table.grad[at]) = Table::entry(p);
+        }
+        self.witnesses[k as usize - 1] = merged;
         let d = element_samples(&self.table, &cells[e], k, weights, control);
         self.worst[e] = sample_worst(&d);
         self.data[e] = d;
