@@ -35,6 +35,8 @@ fn config() -> Config {
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(10);
+    // The benchmark measures cost, also on meshes that end inverted (sword, armadillo).
+    c.optimize.allow_inverted = true;
     c
 }
 

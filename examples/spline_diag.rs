@@ -23,6 +23,7 @@ fn main() -> anyhow::Result<()> {
             let (mesh, _) = InputMesh::from_raw(raw)?;
             let mut c = Config::paper_defaults();
             c.optimize.max_sweeps = 5;
+            c.optimize.allow_inverted = true;
             c.spline.enabled = true;
             let mut e = Engine::new(mesh, c)?;
             e.run_until(StageId::OptimizeQuality)?;

@@ -39,6 +39,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut short = Config::paper_defaults();
     short.set("untangle.max_rounds", "3")?;
     short.set("optimize.max_sweeps", "3")?;
+    short.set("optimize.allow_inverted", "true")?;
     // A coarse octree keeps the files small (the default ε gives a 4 MB full-run state).
     short.set("refine.eps", "0.05")?;
     short.set("refine.max_level", "4")?;

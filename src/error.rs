@@ -144,6 +144,9 @@ impl StageError {
                 // The surface folds back within one boundary element at this ε (thin or
                 // spiky parts): a property of the input at the chosen tolerance.
                 | StageError::Quality(crate::quality::QualityError::DegenerateNormal { .. })
+                // The optimiser cannot untangle the T-mesh of this shape's cube map (sword,
+                // armadillo): the input is beyond what the method resolves at this config.
+                | StageError::Quality(crate::quality::QualityError::TmeshInverted { .. })
         )
     }
 }

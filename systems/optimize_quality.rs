@@ -21,6 +21,10 @@
 //! lists all. Where the untangler ends depends on where it starts and on which nodes move,
 //! and no single start is best on every mesh. Every attempt is deterministic, so the kept
 //! one is too. Cost: O(sweeps · virtual hexes · LP) per attempt.
+//!
+//! Errors: when the kept attempt still has inverted elements the stage fails with
+//! `QualityError::TmeshInverted` (count, worst value, centre of the worst element), unless
+//! `optimize.allow_inverted`, which keeps the result with the `tmesh_inverted` diagnostic.
 
 use crate::access::Data;
 use crate::components::{ControlPoint, PillowPos, SmoothPos};
@@ -28,9 +32,10 @@ use crate::config::Config;
 use crate::error::StageError;
 use crate::quality::columns::{gather, scatter};
 use crate::quality::surface::SurfaceConstraint;
-use crate::quality::{self};
+use crate::quality::{self, QualityError, QualityReport, QualityTopology};
 use crate::resources::{QualityAttempt, QualityStart, QualityStats};
 use crate::stage::{Ctx, Diagnostic, StageDesc, StageId, StageKind, StageReport};
+use glam::DVec3;
 
 /// Descriptor.
 pub const DESC: StageDesc = StageDesc {
@@ -117,6 +122,9 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
         }
     }
     let (pos, untangle, report, kept) = best;
+    if report.after.negative > 0 && !ctx.config.optimize.allow_inverted {
+        return Err(inverted_error(&qm.topology, &pos, &report.after, attempts.len()).into());
+    }
     let mut diagnostics = Vec::new();
     if report.after.negative > 0 {
         diagnostics.push(Diagnostic::new(
@@ -145,4 +153,38 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
         n_items,
         diagnostics,
     })
+}
+
+/// [`QualityError::TmeshInverted`] for the kept positions: where the worst element is.
+fn inverted_error(
+    topo: &QualityTopology,
+    pos: &[DVec3],
+    after: &QualityReport,
+    attempts: usize,
+) -> QualityError {
+    let qualities = topo.vhex.element_qualities(pos);
+    let worst =
+        qualities
+            .iter()
+            .enumerate()
+            .fold(None, |w: Option<(usize, f64)>, (e, &q)| match w {
+                Some((_, wq)) if wq <= q => w,
+                _ => Some((e, q)),
+            });
+    let at = worst
+        .and_then(|(e, _)| topo.hexes.get(e))
+        .map(|hex| {
+            hex.iter()
+                .map(|&n| pos.get(n as usize).copied().unwrap_or(DVec3::NAN))
+                .sum::<DVec3>()
+                / 8.0
+        })
+        .unwrap_or(DVec3::NAN);
+    QualityError::TmeshInverted {
+        negative: after.negative,
+        elements: after.elements,
+        worst: after.worst,
+        attempts,
+        at: at.to_array(),
+    }
 }

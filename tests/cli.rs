@@ -138,6 +138,7 @@ fn build_duck(out: &std::path::Path, extra: &[&str]) {
         // A short optimiser run: these tests are about the workflow, not quality.
         .args(["--set", "optimize.max_sweeps=4"])
         .args(["--set", "untangle.max_rounds=3"])
+        .args(["--set", "optimize.allow_inverted=true"])
         .args(extra)
         .output()
         .expect("binary runs");

@@ -10,6 +10,7 @@ fn fingerprints_with_threads(rel: &str, threads: usize) -> Vec<u64> {
     // A few optimiser sweeps exercise every parallel kernel; all 100 only cost time.
     let mut config = Config::paper_defaults();
     config.optimize.max_sweeps = 6;
+    config.optimize.allow_inverted = true;
     config.untangle.max_rounds = 7; // two local rounds after the five global ones
     let mut engine = Engine::new(common::load(rel), config)
         .expect("valid config")

@@ -11,6 +11,7 @@ use tsolid::{Config, Data, Engine, Error, StageDesc, StageId, StageKind};
 fn test_config() -> Config {
     let mut config = Config::paper_defaults();
     config.optimize.max_sweeps = 4;
+    config.optimize.allow_inverted = true;
     config.untangle.max_rounds = 3;
     config
 }

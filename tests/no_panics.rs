@@ -45,6 +45,8 @@ fn build(mesh: &Path, out: &Path, extra: &[&str]) -> Output {
             "untangle.max_rounds=3",
             "--set",
             "optimize.max_sweeps=3",
+            "--set",
+            "optimize.allow_inverted=true",
         ])
         .args(extra)
         .arg(mesh)
@@ -603,4 +605,55 @@ fn sword_level_cap_diagnostic_is_actionable() {
         }
         assert!(out.join("report.json").is_file());
     }
+}
+
+/// A T-mesh the optimiser leaves inverted is not analysis-suitable: by default the run fails
+/// with exit code 1, a message that counts the inverted elements, says where the worst one is
+/// and names the way out, and no output file (duck_319 with the untangling cut to 3 rounds
+/// and 3 sweeps, no retries: 353 of its elements are inverted after smoothing). With
+/// `optimize.allow_inverted=true` the same run completes and reports them.
+#[test]
+fn an_inverted_t_mesh_fails_unless_allowed() {
+    let out = scratch("inverted").join("out");
+    let duck = common::data_path("meshes/paper/duck_319.obj");
+    let strict = [
+        "--set",
+        "optimize.retries=0",
+        "--set",
+        "optimize.allow_inverted=false",
+    ];
+    let output = build(&duck, &out, &strict);
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(1), "{stderr}");
+    assert!(stderr.starts_with("error: "), "{stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    for w in [
+        "T-mesh elements keep a negative scaled Jacobian after 1 untangling and optimisation attempt",
+        "in the element centred at (",
+        "--corners",
+        "--set optimize.allow_inverted=true",
+    ] {
+        assert!(stderr.contains(w), "{w:?} missing from {stderr}");
+    }
+    let count: usize = stderr
+        .split(" of ")
+        .next()
+        .and_then(|s| s.rsplit(' ').next())
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(0);
+    assert!(count > 0, "no inverted count in {stderr}");
+    assert!(
+        files_in(&out).is_empty(),
+        "partial outputs {:?}",
+        files_in(&out)
+    );
+
+    let allowed = build(&duck, &out, &["--set", "optimize.retries=0"]);
+    let stdout = String::from_utf8_lossy(&allowed.stdout);
+    assert_eq!(allowed.status.code(), Some(0), "{stdout}");
+    assert!(
+        stdout.contains(&format!("tmesh_inverted: {count} of ")),
+        "{count} inverted not reported in {stdout}"
+    );
+    assert!(out.join("tmesh.vtu").is_file());
 }

@@ -12,6 +12,7 @@ use tsolid::{Config, Engine, StageId};
 fn config(sweeps: u32) -> Config {
     let mut c = Config::paper_defaults();
     c.optimize.max_sweeps = sweeps;
+    c.optimize.allow_inverted = true;
     c.untangle.max_rounds = 3;
     c
 }

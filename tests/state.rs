@@ -171,6 +171,7 @@ fn a_partial_run_resumes_where_it_stopped() {
 fn test_config() -> Config {
     let mut config = Config::paper_defaults();
     config.optimize.max_sweeps = 4;
+    config.optimize.allow_inverted = true;
     config.untangle.max_rounds = 3;
     config
 }

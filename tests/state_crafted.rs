@@ -169,6 +169,7 @@ fn cheap(config: &Config) -> Config {
     let mut c = config.clone();
     c.untangle.max_rounds = c.untangle.max_rounds.min(2);
     c.optimize.max_sweeps = c.optimize.max_sweeps.min(2);
+    c.optimize.allow_inverted = true;
     c.optimize.retries = 0;
     c
 }
@@ -355,6 +356,7 @@ fn spline_state() -> &'static [u8] {
         c.refine.max_level = 2;
         c.untangle.max_rounds = 2;
         c.optimize.max_sweeps = 2;
+        c.optimize.allow_inverted = true;
         c.optimize.retries = 0;
         c.spline.enabled = true;
         let mut e = Engine::new(common::load("paper/duck_319.obj"), c).expect("valid config");

@@ -15,6 +15,9 @@ fn short_config() -> Config {
     config.set("untangle.max_rounds", "3").expect("known key");
     config.set("optimize.max_sweeps", "3").expect("known key");
     config
+        .set("optimize.allow_inverted", "true")
+        .expect("known key");
+    config
 }
 
 fn scratch(name: &str) -> PathBuf {

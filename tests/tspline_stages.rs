@@ -48,6 +48,7 @@ fn fitted_functions(e: &Engine) -> Vec<bool> {
 fn engine_with(edit: impl FnOnce(&mut Config)) -> Engine {
     let mut c = Config::paper_defaults();
     c.optimize.max_sweeps = 3;
+    c.optimize.allow_inverted = true;
     c.untangle.max_rounds = 3;
     c.jacobians.certificate_depth = 0;
     c.spline.enabled = true;

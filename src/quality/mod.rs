@@ -244,6 +244,28 @@ pub enum QualityError {
         /// Length of the summed unit normals.
         norm: f64,
     },
+    /// `optimize_quality` ended with inverted elements and the config does not allow it
+    /// (`optimize.allow_inverted`): the T-mesh is not analysis-suitable, so nothing is written.
+    #[error(
+        "{negative} of {elements} T-mesh elements keep a negative scaled Jacobian after {attempts} \
+         untangling and optimisation attempt(s) (worst {worst:.3} in the element centred at \
+         ({x:.4e}, {y:.4e}, {z:.4e})): the cube map of this shape folds the octree there more than \
+         the optimiser undoes. Other cube corners (--corners) give another map; \
+         --set optimize.allow_inverted=true writes the inverted T-mesh for inspection",
+        x = at[0], y = at[1], z = at[2]
+    )]
+    TmeshInverted {
+        /// Elements with a negative corner scaled Jacobian (over their virtual hexes).
+        negative: u64,
+        /// All elements.
+        elements: usize,
+        /// The worst element's quality.
+        worst: f64,
+        /// Attempts made.
+        attempts: usize,
+        /// Centre (mean of its 8 nodes) of the worst element, in input coordinates.
+        at: [f64; 3],
+    },
     /// A configuration value is out of range.
     #[error("{name} = {value} is out of range ({expected})")]
     BadConfig {

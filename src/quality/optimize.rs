@@ -93,6 +93,14 @@ pub struct OptimizeConfig {
     /// inverted (a retry costs a whole attempt, and on meshes that far from untangled none
     /// reached zero: armadillo 8.1 %, sword 2.7 %). Default 0.01. Range [0, 1].
     pub retry_max_fraction: f64,
+    /// Whether `optimize_quality` may end with inverted elements. Default false: it fails with
+    /// [`QualityError::TmeshInverted`] (exit code 1, nothing written), since a T-mesh with a
+    /// negative Jacobian is not analysis-suitable; true keeps the result with the
+    /// `tmesh_inverted` diagnostic (for inspecting where the map folds, and for tests that
+    /// cut the optimisation short). Of the 19 test meshes sword and armadillo end inverted
+    /// (README "Status").
+    #[serde(default)]
+    pub allow_inverted: bool,
 }
 
 /// Which LP a node solves when its neighbourhood is untangled.
@@ -124,6 +132,7 @@ impl OptimizeConfig {
             model: LpModel::Linearised,
             retries: 3,
             retry_max_fraction: 0.01,
+            allow_inverted: false,
         }
     }
 
