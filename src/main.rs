@@ -257,9 +257,11 @@ fn build(args: &BuildArgs) -> anyhow::Result<()> {
         mesh_report,
     });
     configure(&mut engine, args.threads, args.quiet)?;
-    engine
-        .run()
-        .with_context(|| format!("{} could not be processed", mesh_path.display()))?;
+    let run = engine.run();
+    if run.is_err() && !args.quiet {
+        print_notes(&engine);
+    }
+    run.with_context(|| format!("{} could not be processed", mesh_path.display()))?;
     finish(
         &engine,
         &Outputs {
@@ -337,9 +339,7 @@ fn finish(engine: &Engine, out: &Outputs<'_>) -> anyhow::Result<()> {
         eprintln!("warning: {why}");
     }
     if !out.quiet {
-        for (stage, d) in engine.diagnostics() {
-            println!("  note ({stage}): {d}");
-        }
+        print_notes(engine);
         if let Some(stats) = &engine.resources().surface_stats {
             println!(
                 "  surface: area {:.6e}, volume {:.6e}, edges {:.3e}..{:.3e}, min triangle quality {:.4}",
@@ -354,6 +354,14 @@ fn finish(engine: &Engine, out: &Outputs<'_>) -> anyhow::Result<()> {
         println!("{}", engine.profile());
     }
     Ok(())
+}
+
+/// Prints the stages' diagnostics (on stdout; after a failure they say what the stages before
+/// it noticed, e.g. the octree's `refine_level_cap` before an inverted T-mesh).
+fn print_notes(engine: &Engine) {
+    for (stage, d) in engine.diagnostics() {
+        println!("  note ({stage}): {d}");
+    }
 }
 
 fn rerun(args: &RerunArgs) -> anyhow::Result<()> {
@@ -382,7 +390,11 @@ fn rerun(args: &RerunArgs) -> anyhow::Result<()> {
     if !args.quiet {
         println!("{}: re-running from {from}", args.state.display());
     }
-    engine.run_from(from)?;
+    let run = engine.run_from(from);
+    if run.is_err() && !args.quiet {
+        print_notes(&engine);
+    }
+    run?;
     finish(
         &engine,
         &Outputs {

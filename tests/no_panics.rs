@@ -642,6 +642,12 @@ fn an_inverted_t_mesh_fails_unless_allowed() {
         .and_then(|s| s.parse().ok())
         .unwrap_or(0);
     assert!(count > 0, "no inverted count in {stderr}");
+    // The stages before the failure still say what they noticed.
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert!(
+        stdout.contains("note (select_corners): corners: cube corners C0..C7"),
+        "notes of the earlier stages missing from {stdout}"
+    );
     assert!(
         files_in(&out).is_empty(),
         "partial outputs {:?}",
