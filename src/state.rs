@@ -694,7 +694,7 @@ impl Engine {
     ///
     /// ```
     /// # use tsolid::{Config, Engine, StageId};
-    /// # let mesh = tsolid::mesh::fixtures::icosphere(1);
+    /// # let mesh = tsolid::mesh::fixtures::icosphere(2);
     /// let mut engine = Engine::new(mesh, Config::paper_defaults())?;
     /// engine.run_until(StageId::SelectCorners)?;
     /// let mut bytes = Vec::new();
