@@ -258,10 +258,8 @@ fn build(args: &BuildArgs) -> anyhow::Result<()> {
     });
     configure(&mut engine, args.threads, args.quiet)?;
     let run = engine.run();
-    if run.is_err() && !args.quiet {
-        print_notes(&engine);
-    }
-    run.with_context(|| format!("{} could not be processed", mesh_path.display()))?;
+    noted(&engine, args.quiet, run)
+        .with_context(|| format!("{} could not be processed", mesh_path.display()))?;
     finish(
         &engine,
         &Outputs {
@@ -364,6 +362,15 @@ fn print_notes(engine: &Engine) {
     }
 }
 
+/// `run` as it is; when it failed (and not `quiet`), the notes of the stages before the
+/// failure are printed first.
+fn noted(engine: &Engine, quiet: bool, run: Result<(), Error>) -> Result<(), Error> {
+    if run.is_err() && !quiet {
+        print_notes(engine);
+    }
+    run
+}
+
 fn rerun(args: &RerunArgs) -> anyhow::Result<()> {
     let from = tsolid::StageId::from_name(&args.from)
         .ok_or_else(|| anyhow::anyhow!("unknown stage {:?}", args.from))?;
@@ -391,10 +398,7 @@ fn rerun(args: &RerunArgs) -> anyhow::Result<()> {
         println!("{}: re-running from {from}", args.state.display());
     }
     let run = engine.run_from(from);
-    if run.is_err() && !args.quiet {
-        print_notes(&engine);
-    }
-    run?;
+    noted(&engine, args.quiet, run)?;
     finish(
         &engine,
         &Outputs {

@@ -162,24 +162,15 @@ fn inverted_error(
     after: &QualityReport,
     attempts: usize,
 ) -> QualityError {
-    let qualities = topo.vhex.element_qualities(pos);
-    let worst =
-        qualities
-            .iter()
-            .enumerate()
-            .fold(None, |w: Option<(usize, f64)>, (e, &q)| match w {
-                Some((_, wq)) if wq <= q => w,
-                _ => Some((e, q)),
-            });
-    let at = worst
+    // The first element of lowest quality (`min_by` keeps the first of equal ones).
+    let at = topo
+        .vhex
+        .element_qualities(pos)
+        .iter()
+        .enumerate()
+        .min_by(|a, b| a.1.total_cmp(b.1))
         .and_then(|(e, _)| topo.hexes.get(e))
-        .map(|hex| {
-            hex.iter()
-                .map(|&n| pos.get(n as usize).copied().unwrap_or(DVec3::NAN))
-                .sum::<DVec3>()
-                / 8.0
-        })
-        .unwrap_or(DVec3::NAN);
+        .map_or(DVec3::NAN, |hex| quality::hex_centre(hex, pos));
     QualityError::TmeshInverted {
         negative: after.negative,
         elements: after.elements,

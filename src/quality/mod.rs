@@ -278,6 +278,11 @@ pub enum QualityError {
     },
 }
 
+/// Mass centre of a hexahedron: the mean of its 8 nodes' positions (summed in corner order).
+pub fn hex_centre(hex: &[u32; 8], pos: &[DVec3]) -> DVec3 {
+    hex.iter().map(|&n| pos[n as usize]).sum::<DVec3>() / 8.0
+}
+
 pub(crate) fn check(
     name: &'static str,
     value: f64,

@@ -28,7 +28,7 @@
 use glam::DVec3;
 
 use super::virtual_hex::VirtualHexes;
-use super::{check, ElementHanging, HexMesh, QualityError};
+use super::{check, hex_centre, ElementHanging, HexMesh, QualityError};
 use crate::math::hex::{edge_index, FACES};
 use crate::par;
 
@@ -294,13 +294,13 @@ pub fn pillow(
             // The boundary faces at the node cancel (the surface folds back within one
             // element): move towards the mean centre of the node's elements instead.
             let pi = p[i as usize];
-            let (sum, count) = mesh.hexes.iter().filter(|h| h.contains(&i)).fold(
-                (DVec3::ZERO, 0usize),
-                |(acc, c), h| {
-                    let centre = h.iter().map(|&v| p[v as usize]).sum::<DVec3>() / 8.0;
-                    (acc + centre, c + 1)
-                },
-            );
+            let (sum, count) = mesh
+                .hexes
+                .iter()
+                .filter(|h| h.contains(&i))
+                .fold((DVec3::ZERO, 0usize), |(acc, c), h| {
+                    (acc + hex_centre(h, p), c + 1)
+                });
             let towards = if count > 0 {
                 sum / count as f64 - pi
             } else {

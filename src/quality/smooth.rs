@@ -20,7 +20,7 @@
 
 use glam::DVec3;
 
-use super::{check, NodeConstraint, NodeMotion, QualityError, QualityTopology};
+use super::{check, hex_centre, NodeConstraint, NodeMotion, QualityError, QualityTopology};
 use crate::par;
 
 /// Smoothing parameters.
@@ -140,8 +140,7 @@ pub fn smooth<C: NodeConstraint + ?Sized>(
             let x = cur[i];
             let mut target = DVec3::ZERO;
             for &e in elems {
-                let h = &topo.hexes[e as usize];
-                target += h.iter().fold(DVec3::ZERO, |s, &n| s + cur[n as usize]) / 8.0;
+                target += hex_centre(&topo.hexes[e as usize], cur);
             }
             target /= elems.len() as f64;
             let d = tangential(constraint, motion, node, x, cfg.omega * (target - x));
