@@ -85,8 +85,9 @@ struct BuildArgs {
     threads: Option<usize>,
     /// Input-vertex indices (0-based, as `tsolid check` counts them) of the cube corners
     /// C0..C7 in VTK hexahedron order: (0,0,0) (1,0,0) (1,1,0) (0,1,0) (0,0,1) (1,0,1) (1,1,1)
-    /// (0,1,1). Default: automatic selection.
-    #[arg(long, value_name = "I0,..,I7", value_delimiter = ',', num_args = 8)]
+    /// (0,1,1), comma-separated (`--corners 247,45,78,255,217,0,53,231`). Default: automatic
+    /// selection.
+    #[arg(long, value_name = "I0,..,I7", value_delimiter = ',', num_args = 1)]
     corners: Option<Vec<u32>>,
     /// Surface tolerance ε of the octree refinement, relative to the bounding-box diagonal
     /// (config `refine.eps`).

@@ -83,6 +83,56 @@ fn usage_errors_exit_2() {
     assert_eq!(output.status.code(), Some(2));
 }
 
+/// `--corners` takes the comma-separated list its help and the README show, before or after
+/// the mesh: duck_319's automatic corners given back by hand give the same outputs, and a
+/// list of the wrong length is a usage error naming the count.
+#[test]
+fn corners_are_a_comma_separated_list() {
+    let auto = scratch("corners-auto");
+    let given = scratch("corners-given");
+    build_duck(&auto, &[]);
+    let read = |dir: &PathBuf| -> serde_json::Value {
+        let text = std::fs::read_to_string(dir.join("report.json")).expect("report written");
+        serde_json::from_str(&text).expect("report is JSON")
+    };
+    let a = read(&auto);
+    let corners: Vec<String> = a["mapping"]["corners"]
+        .as_array()
+        .expect("mapping.corners")
+        .iter()
+        .map(|c| c.to_string())
+        .collect();
+    assert_eq!(corners.len(), 8);
+    assert_eq!(a["mapping"]["automatic_corners"], true);
+    build_duck(&given, &["--corners", &corners.join(",")]);
+    let b = read(&given);
+    assert_eq!(b["mapping"]["automatic_corners"], false);
+    for part in ["quality", "tmesh", "surface"] {
+        assert_eq!(a[part], b[part], "report part {part}");
+    }
+    for f in ["tmesh.vtu", "patches.vtu"] {
+        assert_eq!(
+            std::fs::read(auto.join(f)).ok(),
+            std::fs::read(given.join(f)).ok(),
+            "{f}"
+        );
+    }
+    let short = scratch("corners-short");
+    let output = tsolid()
+        .args(["build", "--corners", "1,2,3", "-o"])
+        .arg(&short)
+        .arg(common::data_path("meshes/paper/duck_319.obj"))
+        .output()
+        .expect("binary runs");
+    assert_eq!(output.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(stderr.contains("needs 8 vertex indices, got 3"), "{stderr}");
+    assert!(!short.exists(), "no output directory on a usage error");
+    for d in [auto, given] {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}
+
 #[test]
 fn check_prints_the_summary() {
     let output = tsolid()
