@@ -172,3 +172,35 @@ fn numerator_only_1000(bencher: divan::Bencher) {
             .sum::<f64>()
     });
 }
+
+/// The fidelity measure's two-sided sampled distance (the nearest-triangle queries that the
+/// boundary fitting and `bezier.fidelity` spend most of `extract_bezier` in): egea_4500
+/// against a copy of itself with every vertex moved by up to 0.2 % of the diagonal.
+#[divan::bench(sample_count = 5)]
+fn surface_distance_egea(bencher: divan::Bencher) {
+    let path = format!(
+        "{}/tests/data/meshes/paper/egea_4500.obj",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let mesh = tsolid::io::load_mesh(std::path::Path::new(&path))
+        .unwrap_or_else(|e| panic!("{path}: {e}"))
+        .0;
+    let diagonal = (mesh.bbox[1] - mesh.bbox[0]).length();
+    let mut rng = Rng(7);
+    let moved: Vec<DVec3> = mesh
+        .positions
+        .iter()
+        .map(|&p| {
+            let d = DVec3::new(rng.unit(), rng.unit(), rng.unit()) - 0.5;
+            p + 0.004 * diagonal * d
+        })
+        .collect();
+    bencher.bench(|| {
+        bezier::fidelity::surface_distance(
+            &moved,
+            &mesh.triangles,
+            &mesh.positions,
+            &mesh.triangles,
+        )
+    });
+}

@@ -117,7 +117,21 @@ pub(crate) struct TriangleGrid<'a> {
     dims: [usize; 3],
     /// Per cell (x fastest), the triangles whose bounding box meets it.
     cells: Vec<Vec<u32>>,
+    /// Per triangle, its bounding box (the query skips a triangle whose box is farther than
+    /// the best distance so far).
+    boxes: Vec<[DVec3; 2]>,
 }
+
+/// Squared distance from `p` to the box `[lo, hi]` (0 inside).
+fn box_distance_squared(p: DVec3, lo: DVec3, hi: DVec3) -> f64 {
+    let d = (lo - p).max(p - hi).max(DVec3::ZERO);
+    d.length_squared()
+}
+
+/// A box or cell is skipped only when its squared distance exceeds the best squared distance
+/// by this relative margin, far above the rounding of either, so a skipped triangle can
+/// never have been the (first) nearest: the query returns exactly what the full scan does.
+const PRUNE_MARGIN: f64 = 1e-9;
 
 impl<'a> TriangleGrid<'a> {
     /// A grid over `bounds` (which must contain every query point and triangle) with about
@@ -144,11 +158,14 @@ impl<'a> TriangleGrid<'a> {
             h,
             dims,
             cells: Vec::new(),
+            boxes: Vec::with_capacity(triangles.len()),
         };
         for (t, tri) in triangles.iter().enumerate() {
             let p = tri.map(|v| positions[v as usize]);
-            let a = grid.cell_of(p[0].min(p[1]).min(p[2]));
-            let b = grid.cell_of(p[0].max(p[1]).max(p[2]));
+            let (plo, phi) = (p[0].min(p[1]).min(p[2]), p[0].max(p[1]).max(p[2]));
+            grid.boxes.push([plo, phi]);
+            let a = grid.cell_of(plo);
+            let b = grid.cell_of(phi);
             for z in a[2]..=b[2] {
                 for y in a[1]..=b[1] {
                     for x in a[0]..=b[0] {
@@ -193,22 +210,37 @@ impl<'a> TriangleGrid<'a> {
         let mut best = f64::INFINITY;
         let mut point = p;
         let mut triangle = u32::MAX;
+        // Cells and triangles farther than the best so far are skipped; the scan order (and
+        // so the first of equal minima) is the plain ring scan's.
+        let far = |d2: f64, best: f64| d2 > best * best * (1.0 + PRUNE_MARGIN);
         for r in 0..=max_ring {
             let lo = c.map(|v| v.saturating_sub(r));
             let hi = [0, 1, 2].map(|k| (c[k] + r).min(self.dims[k] - 1));
             for z in lo[2]..=hi[2] {
                 for y in lo[1]..=hi[1] {
-                    for x in lo[0]..=hi[0] {
-                        let ring = [x, y, z]
-                            .iter()
-                            .zip(&c)
-                            .map(|(&a, &b)| a.abs_diff(b))
-                            .max()
-                            .unwrap_or(0);
-                        if ring != r {
-                            continue;
+                    // Only the cells of ring r: all x on its two z or y faces, else the two
+                    // x ends.
+                    let shell = z.abs_diff(c[2]) == r || y.abs_diff(c[1]) == r;
+                    let xs: [Option<usize>; 2] = if shell {
+                        [None, None]
+                    } else {
+                        let right = (c[0] + r < self.dims[0]).then_some(c[0] + r);
+                        let left = c[0].checked_sub(r).filter(|&x| Some(x) != right);
+                        [left, right]
+                    };
+                    let mut visit = |x: usize| {
+                        let cell_lo = self.lo + DVec3::new(x as f64, y as f64, z as f64) * self.h;
+                        if far(
+                            box_distance_squared(p, cell_lo, cell_lo + DVec3::splat(self.h)),
+                            best,
+                        ) {
+                            return;
                         }
                         for &t in &self.cells[x + self.dims[0] * (y + self.dims[1] * z)] {
+                            let [blo, bhi] = self.boxes[t as usize];
+                            if far(box_distance_squared(p, blo, bhi), best) {
+                                continue;
+                            }
                             let [a, b, cc] =
                                 self.triangles[t as usize].map(|v| self.positions[v as usize]);
                             let q = closest_point_on_triangle(p, a, b, cc);
@@ -219,6 +251,11 @@ impl<'a> TriangleGrid<'a> {
                                 triangle = t;
                             }
                         }
+                    };
+                    if shell {
+                        (lo[0]..=hi[0]).for_each(&mut visit);
+                    } else {
+                        xs.into_iter().flatten().for_each(&mut visit);
                     }
                 }
             }
@@ -361,6 +398,59 @@ mod tests {
                 })
                 .fold(f64::INFINITY, f64::min);
             assert_eq!(grid.distance(q), brute, "{q}");
+        }
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::test_runner::Config::with_cases(64))]
+        /// The pruned ring scan finds the exact minimum distance (bitwise equal to the
+        /// brute-force one) and the nearest point of a triangle at that distance, for random
+        /// soups of small and large triangles, with ties at a shared edge and vertex.
+        #[test]
+        fn pruned_query_is_the_first_brute_force_minimum(
+            coords in proptest::collection::vec(-1.0f64..1.0, 9 * 40),
+            scales in proptest::collection::vec(0.01f64..1.0, 40),
+            queries in proptest::collection::vec(-1.5f64..1.5, 3 * 30),
+        ) {
+            let mut pos = Vec::new();
+            let mut tris = Vec::new();
+            for (k, c) in coords.chunks(9).enumerate() {
+                let a = DVec3::new(c[0], c[1], c[2]);
+                let b = a + scales[k] * DVec3::new(c[3], c[4], c[5]);
+                let cc = a + scales[k] * DVec3::new(c[6], c[7], c[8]);
+                let i = pos.len() as u32;
+                pos.extend([a, b, cc]);
+                tris.push([i, i + 1, i + 2]);
+            }
+            // Two triangles sharing a vertex and an edge: ties at the shared points.
+            let i = pos.len() as u32;
+            pos.extend([DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::new(1.0, 1.0, 0.0)]);
+            tris.push([i, i + 1, i + 2]);
+            tris.push([i + 1, i + 3, i + 2]);
+            let grid = TriangleGrid::new(&pos, &tris, [DVec3::splat(-2.0), DVec3::splat(2.0)]);
+            let mut points: Vec<DVec3> = queries
+                .chunks(3)
+                .map(|q| DVec3::new(q[0], q[1], q[2]))
+                .collect();
+            points.extend([DVec3::new(0.5, 0.5, 0.3), DVec3::new(1.0, 0.0, -0.2)]);
+            for q in points {
+                let mut brute = (f64::INFINITY, q, u32::MAX);
+                for (t, tri) in tris.iter().enumerate() {
+                    let [a, b, c] = tri.map(|v| pos[v as usize]);
+                    let f = closest_point_on_triangle(q, a, b, c);
+                    let d = (q - f).length();
+                    if d < brute.0 {
+                        brute = (d, f, t as u32);
+                    }
+                }
+                let (d, f, t) = grid.nearest_triangle(q);
+                proptest::prop_assert_eq!(d, brute.0, "query {}", q);
+                // Of equal minima the scan keeps the first it meets (cell order), so the
+                // triangle may differ from the index-order first; its distance may not.
+                let [a, b, c] = tris[t as usize].map(|v| pos[v as usize]);
+                proptest::prop_assert_eq!(f, closest_point_on_triangle(q, a, b, c));
+                proptest::prop_assert_eq!((q - f).length(), brute.0);
+            }
         }
     }
 
