@@ -20,6 +20,7 @@
 use std::fmt::Write as _;
 
 use glam::DVec3;
+use smallvec::SmallVec;
 
 /// One Bézier element of the file.
 #[derive(Debug, Clone, PartialEq)]
@@ -169,22 +170,78 @@ pub fn write_iga(volume: &IgaVolume) -> String {
     s
 }
 
-/// Appends the shorter of the plain and the scientific shortest round-trip form of `v`.
+/// A stack buffer for one formatted number (`{:e}` of an f64 is at most 24 bytes).
+struct NumBuf {
+    bytes: [u8; 32],
+    len: usize,
+}
+
+impl std::fmt::Write for NumBuf {
+    fn write_str(&mut self, s: &str) -> std::fmt::Result {
+        let end = self.len + s.len();
+        let slot = self.bytes.get_mut(self.len..end).ok_or(std::fmt::Error)?;
+        slot.copy_from_slice(s.as_bytes());
+        self.len = end;
+        Ok(())
+    }
+}
+
+/// Appends the shorter of the plain (`{}`) and the scientific (`{:e}`) shortest round-trip
+/// form of `v`; the plain one when it has at most 6 characters or is not longer. Both forms
+/// have the same shortest digits, so `v` is formatted once, as `{:e}`, and the plain form is
+/// laid out from its digits and exponent (the same bytes `{}` writes).
 fn push_f64(s: &mut String, v: f64) {
     if v == 0.0 {
         s.push_str(if v.is_sign_negative() { "-0" } else { "0" });
         return;
     }
-    let start = s.len();
-    let _ = write!(s, "{v}");
-    let plain = s.len() - start;
-    if plain > 6 {
-        let mut sci = String::with_capacity(24);
-        let _ = write!(sci, "{v:e}");
-        if sci.len() < plain {
-            s.truncate(start);
-            s.push_str(&sci);
-        }
+    let mut buf = NumBuf {
+        bytes: [0; 32],
+        len: 0,
+    };
+    if write!(buf, "{v:e}").is_err() {
+        let _ = write!(s, "{v}");
+        return;
+    }
+    let sci = &buf.bytes[..buf.len];
+    let negative = sci.first() == Some(&b'-');
+    let body = &sci[usize::from(negative)..];
+    let e = body.iter().position(|&b| b == b'e').unwrap_or(body.len());
+    let digits: SmallVec<[u8; 20]> = body[..e].iter().copied().filter(|&b| b != b'.').collect();
+    let exp: i64 = std::str::from_utf8(&body[(e + 1).min(body.len())..])
+        .ok()
+        .and_then(|x| x.parse().ok())
+        .unwrap_or(0);
+    let n = digits.len() as i64;
+    let plain_len = usize::from(negative) as i64
+        + if exp >= n - 1 {
+            exp + 1
+        } else if exp >= 0 {
+            n + 1
+        } else {
+            n + 1 - exp
+        };
+    if plain_len > 6 && (sci.len() as i64) < plain_len {
+        // `{:e}` is ASCII.
+        s.extend(sci.iter().map(|&b| b as char));
+        return;
+    }
+    if negative {
+        s.push('-');
+    }
+    let digit = |d: &u8| *d as char;
+    if exp >= n - 1 {
+        s.extend(digits.iter().map(digit));
+        s.extend(std::iter::repeat_n('0', (exp - (n - 1)) as usize));
+    } else if exp >= 0 {
+        let point = (exp + 1) as usize;
+        s.extend(digits[..point].iter().map(digit));
+        s.push('.');
+        s.extend(digits[point..].iter().map(digit));
+    } else {
+        s.push_str("0.");
+        s.extend(std::iter::repeat_n('0', (-exp - 1) as usize));
+        s.extend(digits.iter().map(digit));
     }
 }
 
@@ -364,6 +421,57 @@ mod tests {
             proptest::prop_assert_eq!(back.to_bits(), v.to_bits());
             let sci = format!("{v:e}");
             proptest::prop_assert!(s.len() <= sci.len(), "{} longer than {}", s, sci);
+        }
+    }
+
+    /// The former two-pass writer: `{}`, then `{:e}` when that is shorter and `{}` is over 6.
+    fn push_f64_two_pass(s: &mut String, v: f64) {
+        if v == 0.0 {
+            s.push_str(if v.is_sign_negative() { "-0" } else { "0" });
+            return;
+        }
+        let plain = format!("{v}");
+        let sci = format!("{v:e}");
+        s.push_str(if plain.len() > 6 && sci.len() < plain.len() {
+            &sci
+        } else {
+            &plain
+        });
+    }
+
+    proptest::proptest! {
+        /// The one-pass writer writes the two-pass writer's bytes: for any bits, and for
+        /// round decimals of every magnitude (the plain/scientific boundary cases).
+        #[test]
+        fn one_pass_writes_the_two_pass_bytes(
+            bits in proptest::prelude::any::<u64>(),
+            mantissa in 1u64..100_000_000,
+            exp in -330i32..310,
+        ) {
+            for v in [f64::from_bits(bits), mantissa as f64 * 10f64.powi(exp), -(mantissa as f64) * 10f64.powi(exp)] {
+                if !v.is_finite() {
+                    continue;
+                }
+                let (mut a, mut b) = (String::new(), String::new());
+                push_f64(&mut a, v);
+                push_f64_two_pass(&mut b, v);
+                proptest::prop_assert_eq!(a, b);
+            }
+        }
+    }
+
+    /// Every boundary between the two forms: short mantissas at every exponent near 0.
+    #[test]
+    fn one_pass_writes_the_two_pass_bytes_at_the_form_boundaries() {
+        for m in [1.0, 2.5, 12.0, 123.0, 1234.0, 12345.0, 123456.0, 1.5, 0.75] {
+            for e in -12..=12 {
+                for v in [m * 10f64.powi(e), -m * 10f64.powi(e)] {
+                    let (mut a, mut b) = (String::new(), String::new());
+                    push_f64(&mut a, v);
+                    push_f64_two_pass(&mut b, v);
+                    assert_eq!(a, b, "{v:e}");
+                }
+            }
         }
     }
 
