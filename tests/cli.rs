@@ -9,6 +9,12 @@ fn tsolid() -> Command {
     Command::new(env!("CARGO_BIN_EXE_tsolid"))
 }
 
+/// The report.json of an output directory.
+fn report_json(dir: &std::path::Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(dir.join("report.json")).expect("report written");
+    serde_json::from_str(&text).expect("report is JSON")
+}
+
 fn scratch(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("tsolid-cli-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
@@ -25,8 +31,7 @@ fn build_writes_a_versioned_report() {
         .status()
         .expect("binary runs");
     assert!(status.success());
-    let text = std::fs::read_to_string(out.join("report.json")).expect("report written");
-    let report: serde_json::Value = serde_json::from_str(&text).expect("valid JSON");
+    let report = report_json(&out);
     assert_eq!(report["schema"], "tsolid-report");
     assert_eq!(report["version"], 1);
     assert_eq!(report["input"]["vertices"], 319);
@@ -91,11 +96,7 @@ fn corners_are_a_comma_separated_list() {
     let auto = scratch("corners-auto");
     let given = scratch("corners-given");
     build_duck(&auto, &[]);
-    let read = |dir: &PathBuf| -> serde_json::Value {
-        let text = std::fs::read_to_string(dir.join("report.json")).expect("report written");
-        serde_json::from_str(&text).expect("report is JSON")
-    };
-    let a = read(&auto);
+    let a = report_json(&auto);
     let corners: Vec<String> = a["mapping"]["corners"]
         .as_array()
         .expect("mapping.corners")
@@ -105,7 +106,7 @@ fn corners_are_a_comma_separated_list() {
     assert_eq!(corners.len(), 8);
     assert_eq!(a["mapping"]["automatic_corners"], true);
     build_duck(&given, &["--corners", &corners.join(",")]);
-    let b = read(&given);
+    let b = report_json(&given);
     assert_eq!(b["mapping"]["automatic_corners"], false);
     for part in ["quality", "tmesh", "surface"] {
         assert_eq!(a[part], b[part], "report part {part}");
@@ -158,8 +159,7 @@ fn stages_lists_every_stage() {
 
 /// report.json without the timing sections, and the per-stage run counts.
 fn report_parts(dir: &std::path::Path) -> (String, Vec<(String, u64)>) {
-    let text = std::fs::read_to_string(dir.join("report.json")).expect("report written");
-    let mut report: serde_json::Value = serde_json::from_str(&text).expect("valid JSON");
+    let mut report = report_json(dir);
     let obj = report.as_object_mut().expect("object");
     let stages = obj.remove("stages").expect("stages section");
     obj.remove("total_seconds");
@@ -230,8 +230,7 @@ fn rerun_from_every_stage_matches_a_fresh_build() {
         .filter(|e| e.file_name().to_string_lossy().contains(".tmp"))
         .collect();
     assert!(leftovers.is_empty(), "temporary files left: {leftovers:?}");
-    let text = std::fs::read_to_string(base.join("report.json")).expect("report");
-    let report: serde_json::Value = serde_json::from_str(&text).expect("JSON");
+    let report = report_json(&base);
     let corners = report["mapping"]["corners"].to_string();
     let sets: Vec<(&str, Option<String>)> = vec![
         ("screen_mesh", Some("mesh.self_intersections=warn".into())),

@@ -218,16 +218,9 @@ impl<'a> TriangleGrid<'a> {
             let hi = [0, 1, 2].map(|k| (c[k] + r).min(self.dims[k] - 1));
             for z in lo[2]..=hi[2] {
                 for y in lo[1]..=hi[1] {
-                    // Only the cells of ring r: all x on its two z or y faces, else the two
-                    // x ends.
+                    // Only the cells of ring r: every x on its two z or y faces, else the two
+                    // x ends (distinct: off those faces r ≥ 1).
                     let shell = z.abs_diff(c[2]) == r || y.abs_diff(c[1]) == r;
-                    let xs: [Option<usize>; 2] = if shell {
-                        [None, None]
-                    } else {
-                        let right = (c[0] + r < self.dims[0]).then_some(c[0] + r);
-                        let left = c[0].checked_sub(r).filter(|&x| Some(x) != right);
-                        [left, right]
-                    };
                     let mut visit = |x: usize| {
                         let cell_lo = self.lo + DVec3::new(x as f64, y as f64, z as f64) * self.h;
                         if far(
@@ -255,7 +248,12 @@ impl<'a> TriangleGrid<'a> {
                     if shell {
                         (lo[0]..=hi[0]).for_each(&mut visit);
                     } else {
-                        xs.into_iter().flatten().for_each(&mut visit);
+                        if let Some(x) = c[0].checked_sub(r) {
+                            visit(x);
+                        }
+                        if c[0] + r < self.dims[0] {
+                            visit(c[0] + r);
+                        }
                     }
                 }
             }
@@ -407,7 +405,7 @@ mod tests {
         /// brute-force one) and the nearest point of a triangle at that distance, for random
         /// soups of small and large triangles, with ties at a shared edge and vertex.
         #[test]
-        fn pruned_query_is_the_first_brute_force_minimum(
+        fn pruned_query_finds_the_brute_force_minimum(
             coords in proptest::collection::vec(-1.0f64..1.0, 9 * 40),
             scales in proptest::collection::vec(0.01f64..1.0, 40),
             queries in proptest::collection::vec(-1.5f64..1.5, 3 * 30),
