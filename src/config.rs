@@ -129,6 +129,22 @@ pub struct SplineConfig {
     /// the mesh. Default 4 (measured on egea_4500: Hausdorff 6.2e-3 × diagonal with 1,
     /// 5.2e-3 with 4, 5.0e-3 with 8; 6.8e-3 one-sided). Range [0, 100].
     pub fit_vertex_weight: f64,
+    /// Budget of Bézier elements (`extract_bezier`): the extraction stops with a named error
+    /// ([`crate::tspline::TSplineError::TooManyBezier`]) as soon as the Step-A boxes and the
+    /// conforming split of the irregular zone reach more, before their operators are built.
+    /// Each Bézier element costs about 60 operator rows of 64 coefficients in memory and in
+    /// `tspline.iga`, and every later step of the spline (fitting, optimisation, certificate)
+    /// is linear in the count. Default 120,000: the bundled bunny's 102,678 fit (peak RSS
+    /// 20.6 GB on a 23 GB machine at the stop-21 build), while cheburashka (≥ 152,000: its
+    /// zone alone splits into 142,256) and nefertiti (≥ 125,000; zone 119,782) stop with this
+    /// error at the start of the extraction instead of running for more than 25 minutes
+    /// (README "Status"). Range 1–10⁹.
+    #[serde(default = "default_max_bezier_elements")]
+    pub max_bezier_elements: u64,
+}
+
+fn default_max_bezier_elements() -> u64 {
+    120_000
 }
 
 impl SplineConfig {
@@ -147,6 +163,7 @@ impl SplineConfig {
             fit_samples: 4,
             fit_tolerance: 1e-4,
             fit_vertex_weight: 4.0,
+            max_bezier_elements: default_max_bezier_elements(),
         }
     }
 
@@ -249,6 +266,13 @@ impl SplineConfig {
             0.0,
             100.0,
             "a weight in [0, 100]",
+        )?;
+        check_range(
+            "spline.max_bezier_elements",
+            self.max_bezier_elements as f64,
+            1.0,
+            1e9,
+            "an integer in [1, 10^9]",
         )?;
         if !(self.optimize_trust_box > 0.0 && self.optimize_trust_box <= 1.0) {
             return Err(ConfigError::OutOfRange {

@@ -10,6 +10,7 @@ use std::sync::Arc;
 
 use anyhow::Context as _;
 use clap::{Parser, Subcommand};
+use tsolid::io::OutputBody;
 use tsolid::report::{self, InputInfo};
 use tsolid::{Config, Engine, Error, InputMesh, MeshReport};
 
@@ -317,23 +318,23 @@ fn finish(engine: &Engine, out: &Outputs<'_>) -> anyhow::Result<()> {
     let text = serde_json::to_string_pretty(&report).context("cannot serialise the report")?;
     let rendered = tsolid::io::run_outputs(engine)?;
     let skipped = rendered.skipped;
-    let mut outputs: Vec<(PathBuf, Vec<u8>)> = rendered
+    let mut outputs: Vec<(PathBuf, OutputBody<'_>)> = rendered
         .files
         .into_iter()
-        .map(|(name, bytes)| (out.dir.join(name), bytes))
+        .map(|(name, body)| (out.dir.join(name), body))
         .collect();
-    outputs.push((out.dir.join("report.json"), text.into_bytes()));
+    outputs.push((
+        out.dir.join("report.json"),
+        OutputBody::Bytes(text.into_bytes()),
+    ));
     if let Some(path) = out.save_state {
         let mut bytes = Vec::new();
         engine.save_state(&mut bytes)?;
-        outputs.push((path.to_path_buf(), bytes));
+        outputs.push((path.to_path_buf(), OutputBody::Bytes(bytes)));
     }
-    for (path, bytes) in &outputs {
-        tsolid::io::write_atomic(path, bytes).map_err(|source| Error::Write {
-            path: path.clone(),
-            source,
-        })?;
-    }
+    // All or none: every file is written to a temporary file first, then all are renamed.
+    tsolid::io::write_files_atomic(&outputs)
+        .map_err(|(path, source)| Error::Write { path, source })?;
     for why in &skipped {
         eprintln!("warning: {why}");
     }

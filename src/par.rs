@@ -24,6 +24,34 @@ where
     }
 }
 
+/// Maps `f` over `(index, item)` of `items` in parallel, consuming them and preserving order:
+/// what each item owns is dropped as soon as `f` is done with it, so a conversion of large
+/// items does not hold the input and the output whole at once.
+pub fn map_owned<T, U, F>(items: Vec<T>, f: F) -> Vec<U>
+where
+    T: Send,
+    U: Send,
+    F: Fn(usize, T) -> U + Sync + Send,
+{
+    #[cfg(feature = "parallel")]
+    {
+        use rayon::prelude::*;
+        items
+            .into_par_iter()
+            .enumerate()
+            .map(|(i, t)| f(i, t))
+            .collect()
+    }
+    #[cfg(not(feature = "parallel"))]
+    {
+        items
+            .into_iter()
+            .enumerate()
+            .map(|(i, t)| f(i, t))
+            .collect()
+    }
+}
+
 /// Maps `f` over `0..n` in parallel, preserving order.
 pub fn map_range<U, F>(n: usize, f: F) -> Vec<U>
 where

@@ -121,7 +121,14 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
         .control_points(world, qm)
         .ok_or(StageError::missing("control point"))?;
     let weights = vec![1.0; control.len()];
-    let mut extraction = extract_with_progress(&model.topology, &control, &weights, ctx.progress)?;
+    let max_bezier = usize::try_from(ctx.config.spline.max_bezier_elements).unwrap_or(usize::MAX);
+    let mut extraction = extract_with_progress(
+        &model.topology,
+        &control,
+        &weights,
+        max_bezier,
+        ctx.progress,
+    )?;
     let tmesh_control = control.clone();
     let mut control = control;
     let movable: Vec<bool> = model

@@ -73,6 +73,33 @@ fn bad_input_exits_1_and_writes_nothing() {
     assert_eq!(missing.status.code(), Some(1));
 }
 
+/// A T-spline beyond the Bézier budget is a named error (exit 1) found before the operators
+/// are built, and nothing is written.
+#[test]
+fn the_bezier_budget_is_a_named_error_and_writes_nothing() {
+    let out = scratch("budget");
+    let output = tsolid()
+        .args(["build", "-o"])
+        .arg(&out)
+        .arg(common::data_path("meshes/paper/duck_319.obj"))
+        .args(["--set", "optimize.max_sweeps=4"])
+        .args(["--set", "untangle.max_rounds=3"])
+        .args(["--set", "optimize.allow_inverted=true"])
+        .args(["--set", "spline.enabled=true"])
+        .args(["--set", "spline.max_bezier_elements=1000"])
+        .output()
+        .expect("binary runs");
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(1), "{stderr}");
+    assert!(stderr.starts_with("error: "), "{stderr}");
+    assert!(
+        stderr.contains("stage extract_bezier failed")
+            && stderr.contains("more than spline.max_bezier_elements = 1000"),
+        "{stderr}"
+    );
+    assert!(!out.exists(), "output directory must not be created");
+}
+
 #[test]
 fn usage_errors_exit_2() {
     let status = tsolid()

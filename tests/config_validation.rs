@@ -14,7 +14,7 @@ const ALWAYS_BAD: [&str; 11] = [
 ];
 
 /// Further bad values per key (range ends, types); every numeric key must be listed.
-const BAD: [(&str, &[&str]); 43] = [
+const BAD: [(&str, &[&str]); 44] = [
     ("untangle.max_rounds", &["10001", "1.5"]),
     ("untangle.iterations", &["0", "100001"]),
     ("untangle.theta", &["1", "1.5"]),
@@ -36,6 +36,10 @@ const BAD: [(&str, &[&str]); 43] = [
     ("spline.fit_samples", &["0", "17"]),
     ("spline.fit_tolerance", &["1.5", "1e9"]),
     ("spline.fit_vertex_weight", &["101", "1e9"]),
+    (
+        "spline.max_bezier_elements",
+        &["0", "1.5", "-1", "1000000001"],
+    ),
     ("optimize.max_shrinks", &["31", "1.5"]),
     ("optimize.max_sweeps", &["100001", "4294967296"]),
     ("optimize.min_gain", &["1.5", "1e9"]),

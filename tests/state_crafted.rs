@@ -192,7 +192,13 @@ fn rerun(engine: &mut Engine, from: Option<StageId>, to: Option<StageId>) -> Res
     });
     let report = tsolid::report::build(engine, &info);
     let _ = serde_json::to_string_pretty(&report);
-    tsolid::io::run_outputs(engine)?;
+    for (name, body) in tsolid::io::run_outputs(engine)?.files {
+        body.write_to(&mut std::io::sink())
+            .map_err(|source| Error::Write {
+                path: name.into(),
+                source,
+            })?;
+    }
     let mut bytes = Vec::new();
     engine.save_state(&mut bytes)?;
     Ok(())

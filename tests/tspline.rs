@@ -1023,3 +1023,33 @@ fn extraction_is_deterministic_across_thread_counts() {
     };
     assert_eq!(hash(1), hash(2));
 }
+
+/// The Bézier budget: one element fewer than the extraction makes is the named error, found
+/// before any operator is built; exactly as many is the same extraction as no budget.
+#[test]
+fn the_bezier_budget_stops_the_extraction_with_the_count_so_far() {
+    use tsolid::progress::NoProgress;
+    use tsolid::tspline::{extract_with_progress, TSplineError};
+    for (name, t) in extraction_meshes() {
+        let (c, w) = controls(t, false, 3);
+        let ext = extract(t, &c, &w).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let n = ext.stats.n_bezier;
+        let exact = extract_with_progress(t, &c, &w, n, &NoProgress)
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!(exact, ext, "{name}");
+        match extract_with_progress(t, &c, &w, n - 1, &NoProgress) {
+            Err(e @ TSplineError::TooManyBezier { at_least, max, .. }) => {
+                assert!(
+                    at_least > max && at_least <= n && max == n - 1,
+                    "{name}: {e}"
+                );
+                let text = e.to_string();
+                assert!(
+                    text.contains("spline.max_bezier_elements"),
+                    "{name}: {text}"
+                );
+            }
+            other => panic!("{name}: {other:?}"),
+        }
+    }
+}

@@ -228,7 +228,8 @@ fn spline_stages_agree_with_the_tmesh_and_with_each_other() {
     let out = tsolid::io::spline_outputs(&e)
         .expect("outputs")
         .expect("spline ran");
-    let iga = tsolid::io::iga::parse_iga(&out.iga).expect("parses");
+    let iga_text = tsolid::io::spline_iga(&e).expect("spline ran");
+    let iga = tsolid::io::iga::parse_iga(&iga_text).expect("parses");
     assert_eq!(iga.elements.len(), report.elements);
     assert_eq!(iga.nodes, control);
     let vtu = out.bezier_vtu.as_ref().expect("bezier.vtu is written");

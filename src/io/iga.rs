@@ -119,9 +119,67 @@ pub enum IgaError {
     },
 }
 
+/// Node ids of an element as [`write_iga_to`] reads them: an [`IgaElement`]'s, or the `u32`
+/// function ids of a Bézier operator.
+#[derive(Debug, Clone, Copy)]
+pub enum IgaIds<'a> {
+    /// `usize` ids.
+    Wide(&'a [usize]),
+    /// `u32` ids.
+    Narrow(&'a [u32]),
+}
+
+/// One element as [`write_iga_to`] reads it (borrowed, so a writer of a large model copies
+/// no operator).
+#[derive(Debug, Clone, Copy)]
+pub struct IgaElementRef<'a> {
+    /// Degrees (3,3,3 for the T-spline).
+    pub degrees: [usize; 3],
+    /// Global node ids of the active functions.
+    pub nodes: IgaIds<'a>,
+    /// Extraction operator, row-major (one row per node id).
+    pub operator: &'a [f64],
+}
+
+impl<'a> From<&'a IgaElement> for IgaElementRef<'a> {
+    fn from(e: &'a IgaElement) -> Self {
+        IgaElementRef {
+            degrees: e.degrees,
+            nodes: IgaIds::Wide(&e.nodes),
+            operator: &e.operator,
+        }
+    }
+}
+
+/// The text is handed to the writer in pieces of about this many bytes.
+const CHUNK: usize = 1 << 16;
+
 /// Writes the file contents. The header comment notes the zero-boundary-weight convention.
 pub fn write_iga(volume: &IgaVolume) -> String {
-    let mut s = String::new();
+    let mut bytes = Vec::new();
+    // Writing into a `Vec` cannot fail.
+    let _ = write_iga_to(
+        &mut bytes,
+        &volume.nodes,
+        &volume.weights,
+        volume.elements.iter().map(IgaElementRef::from),
+        &volume.sets,
+    );
+    // The writer emits ASCII only.
+    String::from_utf8(bytes).unwrap_or_else(|e| String::from_utf8_lossy(e.as_bytes()).into_owned())
+}
+
+/// Streams the file of `nodes` (with `weights`), `elements` and `sets` to `out` in pieces of
+/// about 64 KiB: the bytes of [`write_iga`] without the whole text in memory (the bunny's
+/// file is 4.5 GB). `elements` is counted for the `elemN` line.
+pub fn write_iga_to<'a, W: std::io::Write + ?Sized>(
+    out: &mut W,
+    nodes: &[DVec3],
+    weights: &[f64],
+    elements: impl ExactSizeIterator<Item = IgaElementRef<'a>>,
+    sets: &[IgaSet],
+) -> std::io::Result<()> {
+    let mut s = String::with_capacity(2 * CHUNK);
     s.push_str("# tsolid solid T-spline, Bezier extraction (volume variant of the Rhino T-spline .iga layout)\n");
     s.push_str("# rows: one per active T-spline function, columns: Bernstein index, xi fastest (Zhang-Wang-Hughes Eq. 9)\n");
     s.push_str("# boundary convention: every T-spline function vanishes on the boundary (zero knot intervals),\n");
@@ -129,20 +187,35 @@ pub fn write_iga(volume: &IgaVolume) -> String {
     s.push_str("# quadrature points are interior, but boundary integrals must first cancel the common (1-s) or s\n");
     s.push_str("# factor of numerator and weight (q_k = 3 p_k/(3-k), resp. q_{k-1} = 3 p_k/k)\n");
     s.push_str("type volume\n");
-    let _ = writeln!(s, "nodeN {}", volume.nodes.len());
-    let _ = writeln!(s, "elemN {}", volume.elements.len());
-    for (p, w) in volume.nodes.iter().zip(&volume.weights) {
+    let _ = writeln!(s, "nodeN {}", nodes.len());
+    let _ = writeln!(s, "elemN {}", elements.len());
+    let mut spill = |s: &mut String, at: usize| -> std::io::Result<()> {
+        if s.len() >= at {
+            out.write_all(s.as_bytes())?;
+            s.clear();
+        }
+        Ok(())
+    };
+    for (p, w) in nodes.iter().zip(weights) {
         s.push_str("node");
         for v in [p.x, p.y, p.z, *w] {
             s.push(' ');
             push_f64(&mut s, v);
         }
         s.push('\n');
+        spill(&mut s, CHUNK)?;
     }
-    for e in &volume.elements {
+    for e in elements {
         let [p0, p1, p2] = e.degrees;
-        let _ = writeln!(s, "belem {} {p0} {p1} {p2}", e.nodes.len());
-        write_tokens(&mut s, e.nodes.iter());
+        let count = match e.nodes {
+            IgaIds::Wide(ids) => ids.len(),
+            IgaIds::Narrow(ids) => ids.len(),
+        };
+        let _ = writeln!(s, "belem {count} {p0} {p1} {p2}");
+        match e.nodes {
+            IgaIds::Wide(ids) => write_tokens(&mut s, ids.iter()),
+            IgaIds::Narrow(ids) => write_tokens(&mut s, ids.iter()),
+        }
         let width = (p0 + 1) * (p1 + 1) * (p2 + 1);
         for row in e.operator.chunks(width.max(1)) {
             let mut first = true;
@@ -155,8 +228,9 @@ pub fn write_iga(volume: &IgaVolume) -> String {
             }
             s.push('\n');
         }
+        spill(&mut s, CHUNK)?;
     }
-    for set in &volume.sets {
+    for set in sets {
         let kind = match set.kind {
             SetKind::Node => "node",
             SetKind::Elem => "elem",
@@ -166,8 +240,10 @@ pub fn write_iga(volume: &IgaVolume) -> String {
             let _ = write!(s, " {id}");
         }
         s.push('\n');
+        spill(&mut s, CHUNK)?;
     }
-    s
+    spill(&mut s, 0)?;
+    out.flush()
 }
 
 /// A stack buffer for one formatted number (`{:e}` of an f64 is at most 24 bytes).
@@ -461,6 +537,76 @@ mod tests {
     }
 
     /// Every boundary between the two forms: short mantissas at every exponent near 0.
+    /// A writer that records the size of every write.
+    struct Pieces(Vec<u8>, Vec<usize>);
+
+    impl std::io::Write for Pieces {
+        fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+            self.0.extend_from_slice(buf);
+            self.1.push(buf.len());
+            Ok(buf.len())
+        }
+        fn flush(&mut self) -> std::io::Result<()> {
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn the_stream_is_the_text_in_bounded_pieces() {
+        // 300 elements of 8 functions: about 0.6 MB of text, so many pieces.
+        let volume = IgaVolume {
+            nodes: (0..400)
+                .map(|i| DVec3::new(i as f64 / 3.0, -0.1 * i as f64, 1e-7))
+                .collect(),
+            weights: vec![1.0; 400],
+            elements: (0..300)
+                .map(|e| IgaElement {
+                    degrees: [3, 3, 3],
+                    nodes: (e..e + 8).collect(),
+                    operator: (0..8 * 64).map(|k| (k * e) as f64 / 7.0).collect(),
+                })
+                .collect(),
+            sets: vec![IgaSet {
+                kind: SetKind::Node,
+                name: "x".into(),
+                ids: vec![1, 2],
+            }],
+        };
+        let text = write_iga(&volume);
+        let mut out = Pieces(Vec::new(), Vec::new());
+        let narrow: Vec<Vec<u32>> = volume
+            .elements
+            .iter()
+            .map(|e| e.nodes.iter().map(|&n| n as u32).collect())
+            .collect();
+        let elements = volume
+            .elements
+            .iter()
+            .zip(&narrow)
+            .map(|(e, ids)| IgaElementRef {
+                degrees: e.degrees,
+                nodes: IgaIds::Narrow(ids),
+                operator: &e.operator,
+            });
+        write_iga_to(
+            &mut out,
+            &volume.nodes,
+            &volume.weights,
+            elements,
+            &volume.sets,
+        )
+        .expect("writes");
+        assert_eq!(out.0, text.as_bytes(), "u32 ids write the same text");
+        assert!(out.1.len() > 5, "{} pieces", out.1.len());
+        // A piece is at most one chunk plus one element's text.
+        assert!(
+            out.1.iter().all(|&n| n < CHUNK + 8 * 64 * 24 + 200),
+            "{:?}",
+            out.1
+        );
+        assert_eq!(parse_iga(&text).expect("parses"), volume);
+    }
+
     #[test]
     fn one_pass_writes_the_two_pass_bytes_at_the_form_boundaries() {
         for m in [1.0, 2.5, 12.0, 123.0, 1234.0, 12345.0, 123456.0, 1.5, 0.75] {

@@ -17,7 +17,7 @@ mod ply;
 pub mod spline;
 mod stl;
 mod text;
-pub use spline::spline_outputs;
+pub use spline::{spline_iga, spline_outputs, write_spline_iga};
 pub mod tmesh;
 pub mod vtu;
 
@@ -362,9 +362,13 @@ fn sniff(path: &Path, bytes: &[u8]) -> Result<Format, ReadError> {
     }
 }
 
-/// Writes `bytes` to `path` atomically: a temporary file in the same folder, then a rename, so
-/// that a reader never sees a partial file.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+/// Writes a file next to `path` through `render` (buffered) and returns the temporary path;
+/// the temporary file is removed again when `render` or the write fails.
+fn stage_file(
+    path: &Path,
+    render: impl FnOnce(&mut dyn std::io::Write) -> std::io::Result<()>,
+) -> std::io::Result<PathBuf> {
+    use std::io::Write as _;
     let dir = path.parent().filter(|d| !d.as_os_str().is_empty());
     if let Some(dir) = dir {
         std::fs::create_dir_all(dir)?;
@@ -374,37 +378,126 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_else(|| "output".to_string());
     let tmp = path.with_file_name(format!(".{name}.tmp{}", std::process::id()));
-    let result = std::fs::write(&tmp, bytes).and_then(|()| std::fs::rename(&tmp, path));
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
+    let result = std::fs::File::create(&tmp).and_then(|file| {
+        let mut out = std::io::BufWriter::with_capacity(1 << 20, file);
+        render(&mut out)?;
+        out.flush()
+    });
+    match result {
+        Ok(()) => Ok(tmp),
+        Err(e) => {
+            let _ = std::fs::remove_file(&tmp);
+            Err(e)
+        }
     }
-    result
+}
+
+/// Writes `bytes` to `path` atomically: a temporary file in the same folder, then a rename, so
+/// that a reader never sees a partial file.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let tmp = stage_file(path, |out| out.write_all(bytes))?;
+    std::fs::rename(&tmp, path).inspect_err(|_| {
+        let _ = std::fs::remove_file(&tmp);
+    })
+}
+
+/// Writes every file of `files` atomically and all or none of them: each is written to a
+/// temporary file in its folder first, and only when all are written are they renamed into
+/// place (in order). A failure names the file and leaves no temporary file behind (a rename
+/// that fails after earlier ones succeeded leaves those earlier files in place).
+pub fn write_files_atomic(
+    files: &[(PathBuf, OutputBody<'_>)],
+) -> Result<(), (PathBuf, std::io::Error)> {
+    let mut staged: Vec<PathBuf> = Vec::with_capacity(files.len());
+    let clean = |staged: &[PathBuf]| {
+        for tmp in staged {
+            let _ = std::fs::remove_file(tmp);
+        }
+    };
+    for (path, body) in files {
+        match stage_file(path, |out| body.write_to(out)) {
+            Ok(tmp) => staged.push(tmp),
+            Err(e) => {
+                clean(&staged);
+                return Err((path.clone(), e));
+            }
+        }
+    }
+    for (i, ((path, _), tmp)) in files.iter().zip(&staged).enumerate() {
+        if let Err(e) = std::fs::rename(tmp, path) {
+            clean(&staged[i..]);
+            return Err((path.clone(), e));
+        }
+    }
+    Ok(())
+}
+
+/// What an output file holds: bytes rendered already, or `tspline.iga`, streamed from the
+/// engine when it is written ([`write_spline_iga`]; hundreds of MB to GB).
+pub enum OutputBody<'a> {
+    /// The file's bytes.
+    Bytes(Vec<u8>),
+    /// `tspline.iga` of this engine.
+    SplineIga(&'a crate::Engine),
+}
+
+impl fmt::Debug for OutputBody<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            OutputBody::Bytes(bytes) => write!(f, "Bytes({} bytes)", bytes.len()),
+            OutputBody::SplineIga(_) => f.write_str("SplineIga"),
+        }
+    }
+}
+
+impl OutputBody<'_> {
+    /// Writes the file's contents to `out`.
+    pub fn write_to<W: std::io::Write + ?Sized>(&self, out: &mut W) -> std::io::Result<()> {
+        match self {
+            OutputBody::Bytes(bytes) => out.write_all(bytes),
+            OutputBody::SplineIga(engine) => write_spline_iga(engine, out).map(|_| ()),
+        }
+    }
+
+    /// The file's contents in memory.
+    pub fn to_bytes(&self) -> Vec<u8> {
+        match self {
+            OutputBody::Bytes(bytes) => bytes.clone(),
+            OutputBody::SplineIga(engine) => {
+                let mut bytes = Vec::new();
+                // Writing into a `Vec` cannot fail.
+                let _ = write_spline_iga(engine, &mut bytes);
+                bytes
+            }
+        }
+    }
 }
 
 /// The model files of a run, in writing order, by file name (`tsolid build` and `tsolid rerun`
 /// add `report.json` and the state file): `patches.vtu` and `cube_map.obj` once the map
 /// exists, `tmesh.vtu` (pillowed once the quality mesh exists, else the octree T-mesh), and
-/// `bezier.vtu` and `tspline.iga` once the spline is extracted.
+/// `bezier.vtu` and `tspline.iga` once the spline is extracted. [`write_files_atomic`]
+/// writes them.
 #[derive(Debug, Default)]
-pub struct RunOutputs {
-    /// File name and bytes.
-    pub files: Vec<(&'static str, Vec<u8>)>,
+pub struct RunOutputs<'a> {
+    /// File name and contents.
+    pub files: Vec<(&'static str, OutputBody<'a>)>,
     /// Files that cannot be written for this model, and why.
     pub skipped: Vec<String>,
 }
 
 /// Renders [`RunOutputs`] from what `engine` has computed.
-pub fn run_outputs(engine: &crate::Engine) -> Result<RunOutputs, crate::Error> {
+pub fn run_outputs(engine: &crate::Engine) -> Result<RunOutputs<'_>, crate::Error> {
     let mut out = RunOutputs::default();
     let res = engine.resources();
     if let Some(map) = &res.patch_map {
         out.files.push((
             "patches.vtu",
-            crate::mapping::output::patches_vtu(map).into_bytes(),
+            OutputBody::Bytes(crate::mapping::output::patches_vtu(map).into_bytes()),
         ));
         out.files.push((
             "cube_map.obj",
-            crate::mapping::output::cube_map_obj(map).into_bytes(),
+            OutputBody::Bytes(crate::mapping::output::cube_map_obj(map).into_bytes()),
         ));
     }
     let pillowed = res
@@ -412,17 +505,67 @@ pub fn run_outputs(engine: &crate::Engine) -> Result<RunOutputs, crate::Error> {
         .as_ref()
         .and_then(|qm| tmesh::pillowed_tmesh_grid(engine.world(), qm));
     if let Some(grid) = pillowed {
-        out.files.push(("tmesh.vtu", grid.to_xml().into_bytes()));
+        out.files
+            .push(("tmesh.vtu", OutputBody::Bytes(grid.to_xml().into_bytes())));
     } else if res.octree_index.is_some() {
         let grid = tmesh::tmesh_grid(engine.world());
-        out.files.push(("tmesh.vtu", grid.to_xml().into_bytes()));
+        out.files
+            .push(("tmesh.vtu", OutputBody::Bytes(grid.to_xml().into_bytes())));
     }
     if let Some(spline) = spline_outputs(engine)? {
         match spline.bezier_vtu {
-            Ok(vtu) => out.files.push(("bezier.vtu", vtu.into_bytes())),
+            Ok(vtu) => out
+                .files
+                .push(("bezier.vtu", OutputBody::Bytes(vtu.into_bytes()))),
             Err(why) => out.skipped.push(format!("bezier.vtu not written: {why}")),
         }
-        out.files.push(("tspline.iga", spline.iga.into_bytes()));
+        out.files
+            .push(("tspline.iga", OutputBody::SplineIga(engine)));
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn names(dir: &Path) -> Vec<String> {
+        let mut v: Vec<String> = std::fs::read_dir(dir)
+            .map(|r| {
+                r.filter_map(|e| e.ok())
+                    .map(|e| e.file_name().to_string_lossy().into_owned())
+                    .collect()
+            })
+            .unwrap_or_default();
+        v.sort();
+        v
+    }
+
+    #[test]
+    fn write_files_atomic_writes_all_or_none() {
+        let dir = std::env::temp_dir().join(format!("tsolid_atomic_{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).expect("temp dir");
+        // "blocked" is a file, so no file can be created below it.
+        let blocked = dir.join("blocked");
+        std::fs::write(&blocked, b"x").expect("write");
+        let (a, b) = (dir.join("a.txt"), dir.join("b.txt"));
+        let bad = blocked.join("c.txt");
+        let body = |s: &str| OutputBody::Bytes(s.as_bytes().to_vec());
+        let files = [(a.clone(), body("one")), (bad.clone(), body("two"))];
+        let err = write_files_atomic(&files).expect_err("the second file cannot be created");
+        assert_eq!(err.0, bad);
+        assert_eq!(
+            names(&dir),
+            ["blocked"],
+            "no file and no temporary file is left"
+        );
+        let files = [(a.clone(), body("one")), (b.clone(), body("two"))];
+        write_files_atomic(&files).expect("both are written");
+        assert_eq!(names(&dir), ["a.txt", "b.txt", "blocked"]);
+        assert_eq!(std::fs::read(&a).ok().as_deref(), Some(&b"one"[..]));
+        assert_eq!(std::fs::read(&b).ok().as_deref(), Some(&b"two"[..]));
+        assert_eq!(files[1].1.to_bytes(), b"two");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }

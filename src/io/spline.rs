@@ -1,14 +1,17 @@
 //! The T-spline outputs of a finished run: `bezier.vtu` (formats.md §1–§3) and `tspline.iga`
-//! (formats.md §6), in the extraction order of the Bézier elements.
+//! (formats.md §6), in the extraction order of the Bézier elements. `tspline.iga` is
+//! streamed ([`write_spline_iga`]) from the Bézier entities' operators: no copy of them and
+//! no whole text in memory (the bunny's file is 4.5 GB).
 
-use super::iga::{write_iga, IgaElement, IgaVolume};
+use super::iga::{write_iga_to, IgaElementRef, IgaIds};
 use crate::bezier::vtk::{bezier_grid, BezierCellData, VtkError};
 use crate::bezier::{CertificateClass, RationalBezier};
 use crate::components::{BezierCell, BezierGeometry, BezierOperator, BezierQuality};
 use crate::engine::Engine;
 use crate::error::Error;
 
-/// The T-spline output files of a run.
+/// The T-spline output that is rendered in memory (`tspline.iga` is streamed:
+/// [`write_spline_iga`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct SplineOutputs {
     /// `bezier.vtu`, or why it cannot be written: VTK evaluates rational cells as
@@ -16,34 +19,28 @@ pub struct SplineOutputs {
     /// convention after reconciliation, not a whole face the writer can cancel) has no VTK
     /// form. `tspline.iga` carries the exact extraction either way.
     pub bezier_vtu: Result<String, String>,
-    /// `tspline.iga`.
-    pub iga: String,
 }
 
-/// The T-spline outputs once `certify_jacobians` ran, `None` before.
-pub fn spline_outputs(engine: &Engine) -> Result<Option<SplineOutputs>, Error> {
+/// Whether the spline outputs exist: `certify_jacobians` ran (its report is there) on the
+/// control points `extract_bezier` wrote.
+fn spline_ready(engine: &Engine) -> bool {
     let res = engine.resources();
-    // `extract_bezier` writes the spline's control points (the T-mesh nodes moved by the
-    // control-point optimisation) with the Bézier elements `certify_jacobians` reads.
-    let (Some(fit), Some(_)) = (&res.spline_fit, &res.bezier_report) else {
+    res.spline_fit.is_some() && res.bezier_report.is_some()
+}
+
+/// The in-memory T-spline outputs once `certify_jacobians` ran, `None` before.
+pub fn spline_outputs(engine: &Engine) -> Result<Option<SplineOutputs>, Error> {
+    if !spline_ready(engine) {
         return Ok(None);
-    };
+    }
     let world = engine.world();
-    let mut cells: Vec<(BezierCell, BezierOperator, BezierGeometry, BezierQuality)> = world
-        .query::<(
-            &BezierCell,
-            &BezierOperator,
-            &BezierGeometry,
-            &BezierQuality,
-        )>()
-        .iter()
-        .map(|(c, o, g, q)| (*c, o.clone(), g.clone(), *q))
-        .collect();
+    let mut query = world.query::<(&BezierCell, &BezierGeometry, &BezierQuality)>();
+    let mut cells: Vec<_> = query.iter().collect();
     cells.sort_unstable_by_key(|c| c.0.order);
-    let elements: Vec<RationalBezier> = cells.iter().map(|(_, _, g, _)| g.to_rational()).collect();
+    let elements: Vec<RationalBezier> = cells.iter().map(|(_, g, _)| g.to_rational()).collect();
     let data: Vec<BezierCellData> = cells
         .iter()
-        .map(|(c, _, _, q)| BezierCellData {
+        .map(|(c, _, q)| BezierCellData {
             scaled_jacobian_min: q.gauss_min,
             certificate: CertificateClass::from_code(q.certificate),
             parent_element: c.element as i32,
@@ -53,22 +50,44 @@ pub fn spline_outputs(engine: &Engine) -> Result<Option<SplineOutputs>, Error> {
     let bezier_vtu = bezier_grid(&elements, &data)
         .map(|grid| grid.to_xml())
         .map_err(|e: VtkError| e.to_string());
-    let nodes = fit.control.clone();
-    let volume = IgaVolume {
-        weights: vec![1.0; nodes.len()],
-        nodes,
-        elements: cells
-            .iter()
-            .map(|(_, o, _, _)| IgaElement {
-                degrees: [3, 3, 3],
-                nodes: o.functions.iter().map(|&f| f as usize).collect(),
-                operator: o.operator.clone(),
-            })
-            .collect(),
-        sets: Vec::new(),
+    Ok(Some(SplineOutputs { bezier_vtu }))
+}
+
+/// Streams `tspline.iga` to `out` once `certify_jacobians` ran; `Ok(false)` (nothing written)
+/// before. The control points are the spline's (the T-mesh nodes moved by the control-point
+/// optimisation of `extract_bezier`), weights 1.
+pub fn write_spline_iga<W: std::io::Write + ?Sized>(
+    engine: &Engine,
+    out: &mut W,
+) -> std::io::Result<bool> {
+    let Some(fit) = engine
+        .resources()
+        .spline_fit
+        .as_ref()
+        .filter(|_| spline_ready(engine))
+    else {
+        return Ok(false);
     };
-    Ok(Some(SplineOutputs {
-        bezier_vtu,
-        iga: write_iga(&volume),
-    }))
+    let world = engine.world();
+    let mut query = world.query::<(&BezierCell, &BezierOperator)>();
+    let mut cells: Vec<_> = query.iter().collect();
+    cells.sort_unstable_by_key(|c| c.0.order);
+    let weights = vec![1.0; fit.control.len()];
+    let elements = cells.iter().map(|(_, o)| IgaElementRef {
+        degrees: [3, 3, 3],
+        nodes: IgaIds::Narrow(&o.functions),
+        operator: &o.operator,
+    });
+    write_iga_to(out, &fit.control, &weights, elements, &[])?;
+    Ok(true)
+}
+
+/// `tspline.iga` as text once `certify_jacobians` ran, `None` before (what
+/// [`write_spline_iga`] streams, in memory: for tests and small models).
+pub fn spline_iga(engine: &Engine) -> Option<String> {
+    let mut bytes = Vec::new();
+    match write_spline_iga(engine, &mut bytes) {
+        Ok(true) => Some(String::from_utf8_lossy(&bytes).into_owned()),
+        _ => None,
+    }
 }

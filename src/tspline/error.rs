@@ -116,4 +116,24 @@ pub enum TSplineError {
         /// Second Bézier element.
         b: usize,
     },
+    /// The Bézier elements reach the budget (`spline.max_bezier_elements`) before their
+    /// operators are built: the Step-A boxes plus the conforming split of the irregular zone
+    /// so far.
+    #[error(
+        "the Bézier extraction needs at least {at_least} Bézier elements ({step_a} Step-A boxes; the irregular zone's {zone_elements} of {elements} T-mesh elements split into {zone_boxes} so far), more than spline.max_bezier_elements = {max} (about 60 operator rows of 64 coefficients each): raise spline.max_bezier_elements, or coarsen the T-mesh (--eps, --max-level)"
+    )]
+    TooManyBezier {
+        /// Bézier elements so far (a lower bound of what the extraction needs).
+        at_least: usize,
+        /// Step-A boxes of all T-mesh elements.
+        step_a: usize,
+        /// T-mesh elements in the irregular zone.
+        zone_elements: usize,
+        /// T-mesh elements.
+        elements: usize,
+        /// Bézier boxes of the zone after the split so far.
+        zone_boxes: usize,
+        /// The budget.
+        max: usize,
+    },
 }

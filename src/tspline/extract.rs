@@ -276,12 +276,13 @@ const FROZEN_TOL: f64 = 1e-12;
 fn zone_elements(
     topo: &TSplineTopology,
     views: &Views,
+    max_bezier: usize,
     progress: &dyn Progress,
 ) -> Result<(Vec<bool>, Vec<Vec<WorkBox>>), TSplineError> {
     let n = topo.placement.side();
     let mut zone = zone_seed(topo);
     loop {
-        let zboxes = zone_boxes(topo, &zone, progress);
+        let zboxes = zone_boxes(topo, &zone, max_bezier, progress)?;
         let ids: Vec<usize> = (0..zone.len()).filter(|&e| zone[e]).collect();
         progress.start("zone rows: zone elements", ids.len() as u64);
         let per = crate::par::map(&ids, |&e| -> Result<Vec<WorkBox>, TSplineError> {
@@ -341,16 +342,23 @@ fn zone_elements(
     }
 }
 
+/// A box in placement units: (lo, hi).
+type IntBox = ([i64; 3], [i64; 3]);
+
 /// Bézier boxes of the zone elements, split (box by box, exactly) until every face piece
 /// shared by two zone boxes — inside one element or across a T-mesh face between zone
 /// elements — is a whole face of both. A box is cut only where the boundary of a neighbour's
 /// face crosses the interior of its own face, so refinement stays local (it cascades only
 /// along the cut plane until it meets an aligned box boundary).
+///
+/// Fails with [`TSplineError::TooManyBezier`] as soon as the boxes outside the zone plus the
+/// zone's so far exceed `max_bezier` (checked before the split and after every round of it).
 fn zone_boxes(
     topo: &TSplineTopology,
     zone: &[bool],
+    max_bezier: usize,
     progress: &dyn Progress,
-) -> Vec<Vec<([i64; 3], [i64; 3])>> {
+) -> Result<Vec<Vec<IntBox>>, TSplineError> {
     let mut boxes: Vec<Vec<([i64; 3], [i64; 3])>> = (0..zone.len())
         .map(|e| {
             if zone[e] {
@@ -369,6 +377,27 @@ fn zone_boxes(
     // an unchanged pair were applied already), so each round looks at those and at the faces
     // touching them: the same fixpoint in the same rounds, without rescanning the whole zone.
     let mut dirty: Vec<bool> = zone.to_vec();
+    let step_a: usize = topo.bezier.iter().map(Vec::len).sum();
+    let outside: usize = (0..zone.len())
+        .filter(|&e| !zone[e])
+        .map(|e| topo.bezier[e].len())
+        .sum();
+    let check = |boxes: &[Vec<IntBox>]| {
+        let zone_boxes: usize = boxes.iter().map(Vec::len).sum();
+        if outside + zone_boxes > max_bezier {
+            Err(TSplineError::TooManyBezier {
+                at_least: outside + zone_boxes,
+                step_a,
+                zone_elements: zone.iter().filter(|&&z| z).count(),
+                elements: zone.len(),
+                zone_boxes,
+                max: max_bezier,
+            })
+        } else {
+            Ok(())
+        }
+    };
+    check(&boxes)?;
     loop {
         let zone_ids: Vec<usize> = (0..zone.len()).filter(|&e| dirty[e]).collect();
         let faces_now: Vec<_> = faces
@@ -471,11 +500,12 @@ fn zone_boxes(
             boxes[e][i] = pieces[0];
             boxes[e].extend_from_slice(&pieces[1..]);
         }
+        check(&boxes)?;
     }
     for list in &mut boxes {
         list.sort_unstable_by_key(|b| (b.0[2], b.0[1], b.0[0]));
     }
-    boxes
+    Ok(boxes)
 }
 
 /// Pairs (box of element a, box of element b) sharing a piece of T-mesh face `f`.
@@ -667,17 +697,25 @@ pub fn extract(
     control: &[DVec3],
     weights: &[f64],
 ) -> Result<Extraction, TSplineError> {
-    extract_with_progress(topo, control, weights, &crate::progress::NoProgress)
+    extract_with_progress(
+        topo,
+        control,
+        weights,
+        usize::MAX,
+        &crate::progress::NoProgress,
+    )
 }
 
 /// [`extract`], ticking `progress` per zone element in every round of the zone's fixpoint and
 /// of its conforming split, per T-mesh element in Step A and per Bézier element in the
 /// rational Bézier form (one [`Progress::start`] per loop; the reconciliation pass does not
-/// tick). Progress never changes the result.
+/// tick). Progress never changes the result. More than `max_bezier` Bézier elements is
+/// [`TSplineError::TooManyBezier`], found before the operators are built.
 pub fn extract_with_progress(
     topo: &TSplineTopology,
     control: &[DVec3],
     weights: &[f64],
+    max_bezier: usize,
     progress: &dyn Progress,
 ) -> Result<Extraction, TSplineError> {
     if control.len() != topo.nodes.len() || weights.len() != topo.nodes.len() {
@@ -690,7 +728,7 @@ pub fn extract_with_progress(
     let els = topo.placement.elements();
     let n = topo.placement.side();
     let views = Views::new(&topo.placement);
-    let (zone, mut zone_work) = zone_elements(topo, &views, progress)?;
+    let (zone, mut zone_work) = zone_elements(topo, &views, max_bezier, progress)?;
     let n_step_a_boxes: usize = topo.bezier.iter().map(Vec::len).sum();
     // Step A outside the zone, parallel over T-mesh elements (the zone's conformingly split
     // boxes and their rows come from `zone_elements`).
@@ -734,40 +772,43 @@ pub fn extract_with_progress(
     reconcile(topo, &views, &zone, n, &mut boxes, &mut stats)?;
     // Rational Bézier form, parallel over Bézier elements.
     progress.start("rational Bézier form: Bézier elements", boxes.len() as u64);
-    let built = crate::par::map_range(boxes.len(), |i| {
+    // Each box's rows become its operator and are dropped at once (the rows and the
+    // operators of all boxes are never held together).
+    let built = crate::par::map_owned(boxes, |i, b| {
         progress.inc(1);
-        let b = &boxes[i];
         let mut op = Vec::with_capacity(b.rows.len() * N_TRICUBIC);
+        let mut functions = Vec::with_capacity(b.rows.len());
         let mut w = Vec::with_capacity(b.rows.len());
         let mut c = Vec::with_capacity(b.rows.len());
         for (a, row) in &b.rows {
             op.extend_from_slice(row);
+            functions.push(*a);
             w.push(weights[*a as usize]);
             c.push(control[*a as usize]);
         }
-        RationalBezier::from_extraction(&op, &w, &c)
-            .map(|bez| (op, bez))
-            .map_err(|source| TSplineError::Bezier {
+        drop(b.rows);
+        let bezier = RationalBezier::from_extraction(&op, &w, &c).map_err(|source| {
+            TSplineError::Bezier {
                 bezier: i,
                 element: b.element as usize,
                 source,
-            })
-    });
-    progress.finish();
-    let mut elements = Vec::with_capacity(boxes.len());
-    for (b, r) in boxes.into_iter().zip(built) {
-        let (operator, bezier) = r?;
-        elements.push(BezierElement {
+            }
+        })?;
+        Ok(BezierElement {
             element: b.element,
             chart: els[b.element as usize].chart,
             lo: b.lo,
             hi: b.hi,
-            functions: b.rows.iter().map(|r| r.0).collect(),
-            operator,
+            functions,
+            operator: op,
             reconciled: zone[b.element as usize],
             bezier,
-        });
-    }
+        })
+    });
+    progress.finish();
+    let elements = built
+        .into_iter()
+        .collect::<Result<Vec<_>, TSplineError>>()?;
     Ok(Extraction {
         elements,
         first,
