@@ -34,7 +34,10 @@ pub fn spline_outputs(engine: &Engine) -> Result<Option<SplineOutputs>, Error> {
         return Ok(None);
     }
     let world = engine.world();
-    let mut query = world.query::<(&BezierCell, &BezierGeometry, &BezierQuality)>();
+    // The entities with all four Bézier components, as in `write_spline_iga`.
+    let mut query = world
+        .query::<(&BezierCell, &BezierGeometry, &BezierQuality)>()
+        .with::<&BezierOperator>();
     let mut cells: Vec<_> = query.iter().collect();
     cells.sort_unstable_by_key(|c| c.0.order);
     let elements: Vec<RationalBezier> = cells.iter().map(|(_, g, _)| g.to_rational()).collect();
@@ -69,7 +72,10 @@ pub fn write_spline_iga<W: std::io::Write + ?Sized>(
         return Ok(false);
     };
     let world = engine.world();
-    let mut query = world.query::<(&BezierCell, &BezierOperator)>();
+    // The entities with all four Bézier components, as in `spline_outputs`.
+    let mut query = world
+        .query::<(&BezierCell, &BezierOperator)>()
+        .with::<(&BezierGeometry, &BezierQuality)>();
     let mut cells: Vec<_> = query.iter().collect();
     cells.sort_unstable_by_key(|c| c.0.order);
     let weights = vec![1.0; fit.control.len()];
