@@ -78,17 +78,13 @@ fn bad_input_exits_1_and_writes_nothing() {
 #[test]
 fn the_bezier_budget_is_a_named_error_and_writes_nothing() {
     let out = scratch("budget");
-    let output = tsolid()
-        .args(["build", "-o"])
-        .arg(&out)
-        .arg(common::data_path("meshes/paper/duck_319.obj"))
-        .args(["--set", "optimize.max_sweeps=4"])
-        .args(["--set", "untangle.max_rounds=3"])
-        .args(["--set", "optimize.allow_inverted=true"])
-        .args(["--set", "spline.enabled=true"])
-        .args(["--set", "spline.max_bezier_elements=1000"])
-        .output()
-        .expect("binary runs");
+    let budget = [
+        "--set",
+        "spline.enabled=true",
+        "--set",
+        "spline.max_bezier_elements=1000",
+    ];
+    let output = duck_command(&out, &budget).output().expect("binary runs");
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert_eq!(output.status.code(), Some(1), "{stderr}");
     assert!(stderr.starts_with("error: "), "{stderr}");
@@ -207,8 +203,10 @@ fn report_parts(dir: &std::path::Path) -> (String, Vec<(String, u64)>) {
     )
 }
 
-fn build_duck(out: &std::path::Path, extra: &[&str]) {
-    let output = tsolid()
+/// `tsolid build --quiet -o OUT duck_319.obj` with a short optimiser run and `extra`.
+fn duck_command(out: &std::path::Path, extra: &[&str]) -> Command {
+    let mut command = tsolid();
+    command
         .args(["build", "--quiet", "-o"])
         .arg(out)
         .arg(common::data_path("meshes/paper/duck_319.obj"))
@@ -216,9 +214,12 @@ fn build_duck(out: &std::path::Path, extra: &[&str]) {
         .args(["--set", "optimize.max_sweeps=4"])
         .args(["--set", "untangle.max_rounds=3"])
         .args(["--set", "optimize.allow_inverted=true"])
-        .args(extra)
-        .output()
-        .expect("binary runs");
+        .args(extra);
+    command
+}
+
+fn build_duck(out: &std::path::Path, extra: &[&str]) {
+    let output = duck_command(out, extra).output().expect("binary runs");
     assert!(
         output.status.success(),
         "{}",

@@ -129,6 +129,23 @@ pub enum IgaIds<'a> {
     Narrow(&'a [u32]),
 }
 
+impl IgaIds<'_> {
+    fn len(&self) -> usize {
+        match self {
+            IgaIds::Wide(ids) => ids.len(),
+            IgaIds::Narrow(ids) => ids.len(),
+        }
+    }
+
+    /// The ids as one line.
+    fn push_line(&self, s: &mut String) {
+        match self {
+            IgaIds::Wide(ids) => write_tokens(s, ids.iter()),
+            IgaIds::Narrow(ids) => write_tokens(s, ids.iter()),
+        }
+    }
+}
+
 /// One element as [`write_iga_to`] reads it (borrowed, so a writer of a large model copies
 /// no operator).
 #[derive(Debug, Clone, Copy)]
@@ -207,15 +224,8 @@ pub fn write_iga_to<'a, W: std::io::Write + ?Sized>(
     }
     for e in elements {
         let [p0, p1, p2] = e.degrees;
-        let count = match e.nodes {
-            IgaIds::Wide(ids) => ids.len(),
-            IgaIds::Narrow(ids) => ids.len(),
-        };
-        let _ = writeln!(s, "belem {count} {p0} {p1} {p2}");
-        match e.nodes {
-            IgaIds::Wide(ids) => write_tokens(&mut s, ids.iter()),
-            IgaIds::Narrow(ids) => write_tokens(&mut s, ids.iter()),
-        }
+        let _ = writeln!(s, "belem {} {p0} {p1} {p2}", e.nodes.len());
+        e.nodes.push_line(&mut s);
         let width = (p0 + 1) * (p1 + 1) * (p2 + 1);
         for row in e.operator.chunks(width.max(1)) {
             let mut first = true;
@@ -536,7 +546,6 @@ mod tests {
         }
     }
 
-    /// Every boundary between the two forms: short mantissas at every exponent near 0.
     /// A writer that records the size of every write.
     struct Pieces(Vec<u8>, Vec<usize>);
 
@@ -607,6 +616,7 @@ mod tests {
         assert_eq!(parse_iga(&text).expect("parses"), volume);
     }
 
+    /// Every boundary between the two forms: short mantissas at every exponent near 0.
     #[test]
     fn one_pass_writes_the_two_pass_bytes_at_the_form_boundaries() {
         for m in [1.0, 2.5, 12.0, 123.0, 1234.0, 12345.0, 123456.0, 1.5, 0.75] {

@@ -461,15 +461,10 @@ impl OutputBody<'_> {
 
     /// The file's contents in memory.
     pub fn to_bytes(&self) -> Vec<u8> {
-        match self {
-            OutputBody::Bytes(bytes) => bytes.clone(),
-            OutputBody::SplineIga(engine) => {
-                let mut bytes = Vec::new();
-                // Writing into a `Vec` cannot fail.
-                let _ = write_spline_iga(engine, &mut bytes);
-                bytes
-            }
-        }
+        let mut bytes = Vec::new();
+        // Writing into a `Vec` cannot fail.
+        let _ = self.write_to(&mut bytes);
+        bytes
     }
 }
 

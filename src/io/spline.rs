@@ -3,6 +3,8 @@
 //! streamed ([`write_spline_iga`]) from the Bézier entities' operators: no copy of them and
 //! no whole text in memory (the bunny's file is 4.5 GB).
 
+use glam::DVec3;
+
 use super::iga::{write_iga_to, IgaElementRef, IgaIds};
 use crate::bezier::vtk::{bezier_grid, BezierCellData, VtkError};
 use crate::bezier::{CertificateClass, RationalBezier};
@@ -21,16 +23,18 @@ pub struct SplineOutputs {
     pub bezier_vtu: Result<String, String>,
 }
 
-/// Whether the spline outputs exist: `certify_jacobians` ran (its report is there) on the
-/// control points `extract_bezier` wrote.
-fn spline_ready(engine: &Engine) -> bool {
+/// The spline's control points (the T-mesh nodes moved by the control-point optimisation of
+/// `extract_bezier`) once `certify_jacobians` ran (its report is there), `None` before: the
+/// spline outputs exist exactly then.
+fn spline_control(engine: &Engine) -> Option<&[DVec3]> {
     let res = engine.resources();
-    res.spline_fit.is_some() && res.bezier_report.is_some()
+    res.bezier_report.as_ref()?;
+    res.spline_fit.as_ref().map(|fit| fit.control.as_slice())
 }
 
 /// The in-memory T-spline outputs once `certify_jacobians` ran, `None` before.
 pub fn spline_outputs(engine: &Engine) -> Result<Option<SplineOutputs>, Error> {
-    if !spline_ready(engine) {
+    if spline_control(engine).is_none() {
         return Ok(None);
     }
     let world = engine.world();
@@ -63,12 +67,7 @@ pub fn write_spline_iga<W: std::io::Write + ?Sized>(
     engine: &Engine,
     out: &mut W,
 ) -> std::io::Result<bool> {
-    let Some(fit) = engine
-        .resources()
-        .spline_fit
-        .as_ref()
-        .filter(|_| spline_ready(engine))
-    else {
+    let Some(control) = spline_control(engine) else {
         return Ok(false);
     };
     let world = engine.world();
@@ -78,13 +77,13 @@ pub fn write_spline_iga<W: std::io::Write + ?Sized>(
         .with::<(&BezierGeometry, &BezierQuality)>();
     let mut cells: Vec<_> = query.iter().collect();
     cells.sort_unstable_by_key(|c| c.0.order);
-    let weights = vec![1.0; fit.control.len()];
+    let weights = vec![1.0; control.len()];
     let elements = cells.iter().map(|(_, o)| IgaElementRef {
         degrees: [3, 3, 3],
         nodes: IgaIds::Narrow(&o.functions),
         operator: &o.operator,
     });
-    write_iga_to(out, &fit.control, &weights, elements, &[])?;
+    write_iga_to(out, control, &weights, elements, &[])?;
     Ok(true)
 }
 

@@ -359,7 +359,7 @@ fn zone_boxes(
     max_bezier: usize,
     progress: &dyn Progress,
 ) -> Result<Vec<Vec<IntBox>>, TSplineError> {
-    let mut boxes: Vec<Vec<([i64; 3], [i64; 3])>> = (0..zone.len())
+    let mut boxes: Vec<Vec<IntBox>> = (0..zone.len())
         .map(|e| {
             if zone[e] {
                 topo.bezier[e].iter().map(|b| (b.lo, b.hi)).collect()
