@@ -128,8 +128,8 @@ impl StageError {
 
     /// Whether the failure is the input's fault, or a resource limit this input exceeds
     /// under a valid configuration (CLI exit code 1): input defects, a mesh too coarse for
-    /// eight corners, a corner override the mesh cannot honour, and the element budget.
-    /// Everything else is an internal failure (exit code 3).
+    /// eight corners, a corner override the mesh cannot honour, the element and Bézier
+    /// budgets, and a T-mesh or spline the optimisation leaves inverted. Everything else is an internal failure (exit code 3).
     pub fn is_input_defect(&self) -> bool {
         use crate::mapping::MappingError;
         matches!(
@@ -150,6 +150,9 @@ impl StageError {
                 // The irregular zone's conforming split of this T-mesh is beyond the
                 // configured budget (like the octree's element budget).
                 | StageError::Tspline(crate::tspline::TSplineError::TooManyBezier { .. })
+                // The control-point optimisation cannot unfold this spline (as with the
+                // T-mesh above): not analysis-suitable at this config.
+                | StageError::Tspline(crate::tspline::TSplineError::BezierInverted { .. })
         )
     }
 }

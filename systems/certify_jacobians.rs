@@ -33,7 +33,11 @@ pub const DESC: StageDesc = StageDesc {
     reads: Data::BEZIER.union(Data::INPUT_MESH),
     writes: Data::JACOBIANS,
     summary: "Gauss-point scaled Jacobians and the det J > 0 certificate per Bézier element",
-    config_changed: |a: &Config, b: &Config| a.jacobians != b.jacobians || a.spline != b.spline,
+    config_changed: |a: &Config, b: &Config| {
+        a.jacobians != b.jacobians
+            || a.spline != b.spline
+            || a.optimize.allow_inverted != b.optimize.allow_inverted
+    },
     run,
 };
 
@@ -43,16 +47,16 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
         return Ok(super::spline_disabled());
     }
     let depth = ctx.config.jacobians.certificate_depth;
-    let mut cells: Vec<(u32, Entity, bool, RationalBezier)> = ctx
+    let mut cells: Vec<(u32, Entity, bool, u32, RationalBezier)> = ctx
         .world
         .query::<(Entity, &BezierCell, &BezierGeometry)>()
         .iter()
-        .map(|(e, c, g)| (c.order, e, c.reconciled, g.to_rational()))
+        .map(|(e, c, g)| (c.order, e, c.reconciled, c.element, g.to_rational()))
         .collect();
     cells.sort_unstable_by_key(|c| c.0);
     let progress = ctx.progress;
     progress.start("certify: Bézier elements", cells.len() as u64);
-    let results = par::map(&cells, |(_, _, _, b)| {
+    let results = par::map(&cells, |(_, _, _, _, b)| {
         progress.inc(1);
         classify(b, depth)
     });
@@ -95,8 +99,11 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
                 what: "Bézier entity",
             })?;
     }
+    if (report.proven_inverted > 0 || report.negative > 0) && !ctx.config.optimize.allow_inverted {
+        return Err(inverted(&cells, &results, &report).into());
+    }
     let mesh = &ctx.res.input_mesh;
-    let elements: Vec<RationalBezier> = cells.into_iter().map(|c| c.3).collect();
+    let elements: Vec<RationalBezier> = cells.into_iter().map(|c| c.4).collect();
     report.fidelity = fidelity(
         &elements,
         &mesh.positions,
@@ -111,7 +118,8 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
             "bezier_inverted",
             format!(
                 "{} of {} Bézier elements are proven inverted and {} have a negative \
-                 Gauss-point scaled Jacobian (worst {:.3e})",
+                 Gauss-point scaled Jacobian (worst {:.3e}); kept because \
+                 optimize.allow_inverted is set",
                 report.proven_inverted, report.elements, report.negative, report.worst
             ),
         ));
@@ -122,4 +130,33 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
         n_items: n,
         diagnostics,
     })
+}
+
+/// [`TSplineError::BezierInverted`] for the certified `cells` (sorted by order) and their
+/// `results`: the counts of `report`, and the worst element (the lowest Gauss-point value, a
+/// NaN first; the first in extraction order among equals) with its parent and centre.
+fn inverted(
+    cells: &[(u32, Entity, bool, u32, RationalBezier)],
+    results: &[(f64, CertificateClass)],
+    report: &BezierReport,
+) -> TSplineError {
+    let mut worst = 0;
+    for (i, &(gauss, _)) in results.iter().enumerate() {
+        let best = results[worst].0;
+        if !best.is_nan() && (gauss.is_nan() || gauss < best) {
+            worst = i;
+        }
+    }
+    let (parent, at) = cells
+        .get(worst)
+        .map(|c| (c.3, c.4.eval(glam::DVec3::splat(0.5)).to_array()))
+        .unwrap_or((0, [f64::NAN; 3]));
+    TSplineError::BezierInverted {
+        proven_inverted: report.proven_inverted,
+        negative: report.negative,
+        elements: report.elements,
+        worst: results.get(worst).map_or(report.worst, |r| r.0),
+        parent,
+        at,
+    }
 }

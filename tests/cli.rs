@@ -96,6 +96,97 @@ fn the_bezier_budget_is_a_named_error_and_writes_nothing() {
     assert!(!out.exists(), "output directory must not be created");
 }
 
+/// A spline the control-point optimisation leaves inverted is not analysis-suitable: on a
+/// coarse duck (ε 0.05, max level 4; its T-mesh untangles at the defaults) with the
+/// optimisation off (the paper's control points: the T-mesh nodes) the run fails in
+/// `certify_jacobians` with exit code 1, the counts, where the worst element is and the way
+/// out, and writes nothing; with `optimize.allow_inverted=true` it writes the outputs and
+/// reports the same counts; at the default optimisation every element is certified positive.
+#[test]
+fn an_inverted_spline_fails_unless_allowed() {
+    let root = scratch("bezier-inverted");
+    let run = |out: &std::path::Path, extra: &[&str]| {
+        tsolid()
+            .args(["build", "--eps", "0.05", "--max-level", "4", "-o"])
+            .arg(out)
+            .args(["--set", "spline.enabled=true"])
+            .args(extra)
+            .arg(common::data_path("meshes/paper/duck_319.obj"))
+            .output()
+            .expect("binary runs")
+    };
+    let paper = [
+        "--set",
+        "spline.optimize_sweeps=0",
+        "--set",
+        "spline.untangle_rounds=0",
+        "--set",
+        "spline.fit_iterations=0",
+    ];
+    let strict = root.join("strict");
+    let output = run(&strict, &paper);
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(1), "{stderr}");
+    assert!(stderr.starts_with("error: "), "{stderr}");
+    for w in [
+        "stage certify_jacobians failed: ",
+        " Bézier elements are proven inverted and ",
+        "have a negative Gauss-point scaled Jacobian (worst -",
+        "in a Bézier element of T-mesh element ",
+        "centred at (",
+        "spline.untangle_rounds",
+        "--set optimize.allow_inverted=true",
+    ] {
+        assert!(stderr.contains(w), "{w:?} missing from {stderr}");
+    }
+    let counts = stderr
+        .split("certify_jacobians failed: ")
+        .nth(1)
+        .unwrap_or("")
+        .split(' ')
+        .filter_map(|w| w.parse::<usize>().ok())
+        .take(3)
+        .collect::<Vec<_>>();
+    let [proven, elements, negative] = counts[..] else {
+        panic!("no counts in {stderr}")
+    };
+    assert!(proven + negative > 0 && proven <= elements && negative <= elements);
+    assert!(!strict.exists(), "output directory must not be created");
+
+    let allowed = root.join("allowed");
+    let mut extra = paper.to_vec();
+    extra.extend(["--set", "optimize.allow_inverted=true"]);
+    let output = run(&allowed, &extra);
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert_eq!(output.status.code(), Some(0), "{stdout}");
+    assert!(
+        stdout.contains(&format!(
+            "bezier_inverted: {proven} of {elements} Bézier elements are proven inverted and \
+             {negative} have"
+        )),
+        "{stdout}"
+    );
+    let bezier = &report_json(&allowed)["bezier"];
+    assert_eq!(bezier["elements"].as_u64(), Some(elements as u64));
+    assert_eq!(bezier["proven_inverted"].as_u64(), Some(proven as u64));
+    assert_eq!(bezier["negative"].as_u64(), Some(negative as u64));
+    assert!(allowed.join("tspline.iga").is_file() && allowed.join("bezier.vtu").is_file());
+
+    let optimised = root.join("optimised");
+    let output = run(&optimised, &[]);
+    assert_eq!(
+        output.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let bezier = &report_json(&optimised)["bezier"];
+    assert_eq!(bezier["proven_inverted"].as_u64(), Some(0), "{bezier}");
+    assert_eq!(bezier["negative"].as_u64(), Some(0), "{bezier}");
+    assert_eq!(bezier["certified_positive"], bezier["elements"], "{bezier}");
+    let _ = std::fs::remove_dir_all(&root);
+}
+
 #[test]
 fn usage_errors_exit_2() {
     let status = tsolid()

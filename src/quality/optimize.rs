@@ -98,7 +98,10 @@ pub struct OptimizeConfig {
     /// negative Jacobian is not analysis-suitable; true keeps the result with the
     /// `tmesh_inverted` diagnostic (for inspecting where the map folds, and for tests that
     /// cut the optimisation short). Of the 19 test meshes sword and armadillo end inverted
-    /// (README "Status").
+    /// (README "Status"). The same switch holds for the spline: with it false,
+    /// `certify_jacobians` fails with [`crate::tspline::TSplineError::BezierInverted`] when a
+    /// Bézier element is proven inverted or negative at a Gauss point (an inverted T-mesh
+    /// gives an inverted spline, so one switch keeps both for inspection).
     #[serde(default)]
     pub allow_inverted: bool,
 }

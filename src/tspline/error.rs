@@ -136,4 +136,26 @@ pub enum TSplineError {
         /// The budget.
         max: usize,
     },
+    /// `certify_jacobians` found Bézier elements with det J < 0 (proven inverted by the
+    /// certificate, or negative at a Gauss point) and the config does not allow an inverted
+    /// result (`optimize.allow_inverted`): the solid is not analysis-suitable, so nothing is
+    /// written.
+    #[error(
+        "{proven_inverted} of {elements} Bézier elements are proven inverted and {negative} have a negative Gauss-point scaled Jacobian (worst {worst:.3e} in a Bézier element of T-mesh element {parent}, centred at ({x:.4e}, {y:.4e}, {z:.4e})): the control-point optimisation did not unfold them. More spline.untangle_rounds or spline.optimize_sweeps, or a finer T-mesh (--eps), may; --set optimize.allow_inverted=true writes the inverted spline for inspection",
+        x = at[0], y = at[1], z = at[2]
+    )]
+    BezierInverted {
+        /// Elements the certificate proves inverted (det J < 0 at a point).
+        proven_inverted: usize,
+        /// Elements with a negative scaled Jacobian at a Gauss point.
+        negative: usize,
+        /// All Bézier elements.
+        elements: usize,
+        /// The worst Gauss-point scaled Jacobian.
+        worst: f64,
+        /// Parent T-mesh element (its order) of the worst Bézier element.
+        parent: u32,
+        /// The worst element's centre (its geometry at parameter (½, ½, ½)), input coordinates.
+        at: [f64; 3],
+    },
 }
