@@ -8,7 +8,9 @@
 //! certified positive, not certified, or proven inverted. Elements with a zero-weight face
 //! (the boundary convention, theory §2.4) have the common factor cancelled first. Then the
 //! boundary fidelity ([`crate::bezier::fidelity::fidelity`]): sampled two-sided distances
-//! between the solid's boundary and the input mesh, and the volume error.
+//! between the solid's boundary and the input mesh, and the volume error. An element proven
+//! inverted or negative at a Gauss point fails the stage with
+//! [`TSplineError::BezierInverted`] (before the fidelity) unless `optimize.allow_inverted`.
 //! Cost: O(elements · 12³ coefficients · boxes), parallel per element (≈ 95% of it in the
 //! certificate).
 
@@ -41,13 +43,17 @@ pub const DESC: StageDesc = StageDesc {
     run,
 };
 
+/// A Bézier element as certified: extraction order, entity, irregular-zone flag, parent
+/// T-mesh element, geometry.
+type Cell = (u32, Entity, bool, u32, RationalBezier);
+
 fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
     if !ctx.config.spline.enabled {
         ctx.res.bezier_report = None;
         return Ok(super::spline_disabled());
     }
     let depth = ctx.config.jacobians.certificate_depth;
-    let mut cells: Vec<(u32, Entity, bool, u32, RationalBezier)> = ctx
+    let mut cells: Vec<Cell> = ctx
         .world
         .query::<(Entity, &BezierCell, &BezierGeometry)>()
         .iter()
@@ -136,7 +142,7 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
 /// `results`: the counts of `report`, and the worst element (the lowest Gauss-point value, a
 /// NaN first; the first in extraction order among equals) with its parent and centre.
 fn inverted(
-    cells: &[(u32, Entity, bool, u32, RationalBezier)],
+    cells: &[Cell],
     results: &[(f64, CertificateClass)],
     report: &BezierReport,
 ) -> TSplineError {
