@@ -134,7 +134,8 @@ fn an_inverted_spline_fails_unless_allowed() {
         "have a negative Gauss-point scaled Jacobian (worst -",
         "in a Bézier element of T-mesh element ",
         "centred at (",
-        "spline.untangle_rounds",
+        "(spline.untangle_*, spline.optimize_*)",
+        "--eps, --corners",
         "--set optimize.allow_inverted=true",
     ] {
         assert!(stderr.contains(w), "{w:?} missing from {stderr}");

@@ -141,7 +141,7 @@ pub enum TSplineError {
     /// result (`optimize.allow_inverted`): the solid is not analysis-suitable, so nothing is
     /// written.
     #[error(
-        "{proven_inverted} of {elements} Bézier elements are proven inverted and {negative} have a negative Gauss-point scaled Jacobian (worst {worst:.3e} in a Bézier element of T-mesh element {parent}, centred at ({x:.4e}, {y:.4e}, {z:.4e})): the control-point optimisation did not unfold them. More spline.untangle_rounds or spline.optimize_sweeps, or a finer T-mesh (--eps), may; --set optimize.allow_inverted=true writes the inverted spline for inspection",
+        "{proven_inverted} of {elements} Bézier elements are proven inverted and {negative} have a negative Gauss-point scaled Jacobian (worst {worst:.3e} in a Bézier element of T-mesh element {parent}, centred at ({x:.4e}, {y:.4e}, {z:.4e})): the control-point optimisation (spline.untangle_*, spline.optimize_*) did not unfold them. Another T-mesh (--eps, --corners) gives another control net; --set optimize.allow_inverted=true writes the inverted spline for inspection",
         x = at[0], y = at[1], z = at[2]
     )]
     BezierInverted {
