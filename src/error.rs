@@ -129,7 +129,8 @@ impl StageError {
     /// Whether the failure is the input's fault, or a resource limit this input exceeds
     /// under a valid configuration (CLI exit code 1): input defects, a mesh too coarse for
     /// eight corners, a corner override the mesh cannot honour, the element and Bézier
-    /// budgets, and a T-mesh or spline the optimisation leaves inverted. Everything else is an internal failure (exit code 3).
+    /// budgets, and a T-mesh or spline the optimisation leaves inverted. Everything else is
+    /// an internal failure (exit code 3).
     pub fn is_input_defect(&self) -> bool {
         use crate::mapping::MappingError;
         matches!(

@@ -80,7 +80,14 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
         extraction: ctx.res.extraction_stats.unwrap_or_default(),
         fidelity: Fidelity::default(),
     };
-    for (cell, &(gauss, class)) in cells.iter().zip(&results) {
+    // The worst element (the lowest Gauss-point value, a NaN first; the first in extraction
+    // order among equals), which the error names.
+    let mut worst = 0;
+    for (i, (cell, &(gauss, class))) in cells.iter().zip(&results).enumerate() {
+        let lowest = results[worst].0;
+        if !lowest.is_nan() && (gauss.is_nan() || gauss < lowest) {
+            worst = i;
+        }
         report.worst = report.worst.min(gauss);
         report.best = report.best.max(gauss);
         if gauss < 0.0 || gauss.is_nan() {
@@ -106,7 +113,7 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
             })?;
     }
     if (report.proven_inverted > 0 || report.negative > 0) && !ctx.config.optimize.allow_inverted {
-        return Err(inverted(&cells, &results, &report).into());
+        return Err(inverted(&cells[worst], results[worst].0, &report).into());
     }
     let mesh = &ctx.res.input_mesh;
     let elements: Vec<RationalBezier> = cells.into_iter().map(|c| c.4).collect();
@@ -138,31 +145,15 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
     })
 }
 
-/// [`TSplineError::BezierInverted`] for the certified `cells` (sorted by order) and their
-/// `results`: the counts of `report`, and the worst element (the lowest Gauss-point value, a
-/// NaN first; the first in extraction order among equals) with its parent and centre.
-fn inverted(
-    cells: &[Cell],
-    results: &[(f64, CertificateClass)],
-    report: &BezierReport,
-) -> TSplineError {
-    let mut worst = 0;
-    for (i, &(gauss, _)) in results.iter().enumerate() {
-        let best = results[worst].0;
-        if !best.is_nan() && (gauss.is_nan() || gauss < best) {
-            worst = i;
-        }
-    }
-    let (parent, at) = cells
-        .get(worst)
-        .map(|c| (c.3, c.4.eval(glam::DVec3::splat(0.5)).to_array()))
-        .unwrap_or((0, [f64::NAN; 3]));
+/// [`TSplineError::BezierInverted`] with the counts of `report`, naming the `worst` element
+/// (Gauss-point value `gauss`) by its parent and its centre.
+fn inverted(worst: &Cell, gauss: f64, report: &BezierReport) -> TSplineError {
     TSplineError::BezierInverted {
         proven_inverted: report.proven_inverted,
         negative: report.negative,
         elements: report.elements,
-        worst: results.get(worst).map_or(report.worst, |r| r.0),
-        parent,
-        at,
+        worst: gauss,
+        parent: worst.3,
+        at: worst.4.eval(glam::DVec3::splat(0.5)).to_array(),
     }
 }
