@@ -141,6 +141,9 @@ impl StageError {
                     MappingError::TooFewVertices { .. }
                         | MappingError::CornerOutOfRange { .. }
                         | MappingError::RepeatedCorner { .. }
+                        // This shape's patch between these corners is beyond the
+                        // resolution of the map (a long thin part between corners).
+                        | MappingError::FlippedTriangles { .. }
                 )
                 // The surface folds back within one boundary element at this ε (thin or
                 // spiky parts): a property of the input at the chosen tolerance.

@@ -663,3 +663,39 @@ fn an_inverted_t_mesh_fails_unless_allowed() {
     );
     assert!(out.join("tmesh.vtu").is_file());
 }
+
+/// Corners that bound a patch the map cannot flatten are a named input error: exit code 1,
+/// the patch, its flipped count, its shortest mapped edge and the way out, and no output.
+/// The sword with the four tips of its cross (blade tip, the guard's two ends, pommel) as
+/// corners on each flat side: the blade and the guard's arms are long and thin, so the map of
+/// a flat side squeezes them into the square's corners down to the 2⁻⁵² grid of the cube
+/// coordinates (patch 3: 1018 triangles flipped or of zero area, shortest edge 2.2e-16).
+/// Before, this was exit code 3, an internal error, with no word on the cause.
+#[test]
+fn corners_the_map_cannot_flatten_are_a_named_error() {
+    let out = scratch("flatten").join("out");
+    let sword = common::data_path("meshes/sword.obj");
+    let output = build(
+        &sword,
+        &out,
+        &["--corners", "22129,9809,13858,7720,22097,9819,14061,7963"],
+    );
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(1), "{stderr}");
+    assert!(stderr.starts_with("error: "), "{stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    for w in [
+        "stage map_patches failed: patch 3: 1018 triangles are flipped or degenerate",
+        "(726 with cotangent weights)",
+        "its shortest mapped edge is 2.2e-16",
+        "resolution of the cube coordinates",
+        "Other cube corners (--corners) give another map",
+    ] {
+        assert!(stderr.contains(w), "{w:?} missing from {stderr}");
+    }
+    assert!(
+        files_in(&out).is_empty(),
+        "partial outputs {:?}",
+        files_in(&out)
+    );
+}

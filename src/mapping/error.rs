@@ -74,8 +74,17 @@ pub enum MappingError {
         /// faer's message.
         reason: String,
     },
-    /// Flipped or degenerate triangles remain after the mean-value fallback.
-    #[error("patch {face}: {flipped} flipped or degenerate triangles remain in the map ({with_cot} with cotangent weights)")]
+    /// Flipped or degenerate triangles remain after the mean-value fallback. Mean-value
+    /// weights are positive and the square is convex, so in exact arithmetic the map does
+    /// not fold (Floater 2003); it does where it compresses the patch to the 2⁻⁵² grid of
+    /// the stored cube coordinates, around a long thin part of the surface between the
+    /// patch's corners (sword with the four tips of its cross as corners: 1018 triangles,
+    /// 172 of zero area, shortest mapped edge 2.2e-16).
+    #[error(
+        "patch {face}: {flipped} triangles are flipped or degenerate in its map onto the \
+         square ({with_cot} with cotangent weights); {}",
+        compression_advice(*shortest_edge)
+    )]
     FlippedTriangles {
         /// Patch (cube face index).
         face: usize,
@@ -83,6 +92,8 @@ pub enum MappingError {
         flipped: usize,
         /// Flipped with cotangent weights.
         with_cot: usize,
+        /// The shortest non-zero mapped edge of the patch (square units).
+        shortest_edge: f64,
     },
     /// The mapped triangles of a patch do not tile its square (total area not 1).
     #[error("patch {face}: mapped area {area} differs from 1 by more than 1e-12")]
@@ -100,4 +111,20 @@ pub enum MappingError {
         /// How many.
         count: usize,
     },
+}
+
+/// What [`MappingError::FlippedTriangles`] says about its patch's compression.
+fn compression_advice(shortest_edge: f64) -> String {
+    if shortest_edge < 1e-12 {
+        format!(
+            "its shortest mapped edge is {shortest_edge:.1e}, so the map compresses part of \
+             the patch to the resolution of the cube coordinates (2^-52; a long thin part of \
+             the surface between its corners). Other cube corners (--corners) give another map"
+        )
+    } else {
+        format!(
+            "its shortest mapped edge is {shortest_edge:.1e}. Other cube corners (--corners) \
+             give another map"
+        )
+    }
 }

@@ -52,6 +52,16 @@ fn count_flips(uv: &[DVec2], tris: &[[u32; 3]]) -> usize {
         .count()
 }
 
+/// The shortest non-zero edge of the mapped triangles (`f64::INFINITY` if none): how far
+/// the map compresses the patch, against the 2⁻⁵² grid of [`super::quantize`].
+fn shortest_mapped_edge(uv: &[DVec2], tris: &[[u32; 3]]) -> f64 {
+    tris.iter()
+        .flat_map(|t| (0..3).map(move |k| (t[k], t[(k + 1) % 3])))
+        .map(|(a, b)| (uv[a as usize] - uv[b as usize]).length())
+        .filter(|&d| d > 0.0)
+        .fold(f64::INFINITY, f64::min)
+}
+
 /// Maps patch `face` of `layout`; `cube` holds the cube position of every boundary vertex
 /// (other entries are ignored).
 pub fn solve_patch(
@@ -213,6 +223,7 @@ pub fn solve_patch(
             face: face.index(),
             flipped: flips_final,
             with_cot: flips_cot,
+            shortest_edge: shortest_mapped_edge(&uv, &local_triangles),
         });
     }
     Ok(PatchSolution {
