@@ -18,8 +18,11 @@
 //! positions, then from the smoothed and the pillowed positions with the other
 //! `untangle.boundary` mode (copies fixed instead of sliding). The best attempt is kept
 //! (fewer inverted elements, then the higher worst value); `quality.attempts` in the report
-//! lists all. Where the untangler ends depends on where it starts and on which nodes move,
-//! and no single start is best on every mesh. Every attempt is deterministic, so the kept
+//! lists all. When the kept attempt is untangled but its worst value is below
+//! `optimize.retry_below`, one more attempt runs from its start with the boundary copies
+//! allowed nearer their seams (`optimize.retry_seam_margin`), and the better is kept.
+//! Where the untangler ends depends on where it starts and on which nodes move, and no
+//! single start is best on every mesh. Every attempt is deterministic, so the kept
 //! one is too. Cost: O(sweeps · virtual hexes · LP) per attempt.
 //!
 //! Errors: when the kept attempt still has inverted elements the stage fails with
@@ -31,7 +34,7 @@ use crate::components::{ControlPoint, PillowPos, SmoothPos};
 use crate::config::Config;
 use crate::error::StageError;
 use crate::quality::columns::{gather, scatter};
-use crate::quality::surface::SurfaceConstraint;
+use crate::quality::surface::{SurfaceConstraint, SEAM_MARGIN};
 use crate::quality::{self, QualityError, QualityReport, QualityTopology};
 use crate::resources::{QualityAttempt, QualityStart, QualityStats};
 use crate::stage::{Ctx, Diagnostic, StageDesc, StageId, StageKind, StageReport};
@@ -61,8 +64,8 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
     let smooth = ctx.res.smooth_report.clone().ok_or(StageError::Missing {
         what: "smooth_report",
     })?;
-    let constraint = SurfaceConstraint::new(map.as_ref(), &qm.charts);
-    let attempt = |start: QualityStart, sliding: bool| -> Result<_, StageError> {
+    let attempt = |start: QualityStart, sliding: bool, margin: f64| -> Result<_, StageError> {
+        let constraint = SurfaceConstraint::new(map.as_ref(), &qm.charts).with_margin(margin);
         let mut pos = match start {
             QualityStart::Smoothed => gather::<SmoothPos>(ctx.world, &qm.nodes, |p| p.0)?,
             QualityStart::Pillowed => gather::<PillowPos>(ctx.world, &qm.nodes, |p| p.0)?,
@@ -86,6 +89,7 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
         let summary = QualityAttempt {
             start,
             sliding_boundary: sliding,
+            seam_margin: margin,
             negative_before: untangle.before.negative,
             untangle_rounds: untangle.rounds,
             sweeps: optimize.sweeps,
@@ -101,7 +105,7 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
         (QualityStart::Smoothed, !sliding),
         (QualityStart::Pillowed, !sliding),
     ];
-    let mut best = attempt(plan[0].0, plan[0].1)?;
+    let mut best = attempt(plan[0].0, plan[0].1, SEAM_MARGIN)?;
     let mut attempts = vec![best.3.clone()];
     let retry = best.2.after.negative as f64
         <= ctx.config.optimize.retry_max_fraction * best.2.after.elements as f64;
@@ -114,10 +118,18 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
         if best.3.negative == 0 {
             break;
         }
-        let other = attempt(start, sliding)?;
+        let other = attempt(start, sliding, SEAM_MARGIN)?;
         attempts.push(other.3.clone());
-        let (a, b) = (&other.3, &best.3);
-        if a.negative < b.negative || (a.negative == b.negative && a.worst > b.worst) {
+        if better(&other.3, &best.3) {
+            best = other;
+        }
+    }
+    // The quality retry: untangled, but poor.
+    let cfg = &ctx.config.optimize;
+    if best.3.negative == 0 && best.3.worst < cfg.retry_below {
+        let other = attempt(best.3.start, best.3.sliding_boundary, cfg.retry_seam_margin)?;
+        attempts.push(other.3.clone());
+        if better(&other.3, &best.3) {
             best = other;
         }
     }
@@ -153,6 +165,11 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
         n_items,
         diagnostics,
     })
+}
+
+/// Whether attempt `a` beats `b`: fewer inverted elements, then a higher worst value.
+fn better(a: &QualityAttempt, b: &QualityAttempt) -> bool {
+    a.negative < b.negative || (a.negative == b.negative && a.worst > b.worst)
 }
 
 /// [`QualityError::TmeshInverted`] for the kept positions: where the worst element is.

@@ -14,7 +14,7 @@ const ALWAYS_BAD: [&str; 11] = [
 ];
 
 /// Further bad values per key (range ends, types); every numeric key must be listed.
-const BAD: [(&str, &[&str]); 44] = [
+const BAD: [(&str, &[&str]); 46] = [
     ("untangle.max_rounds", &["10001", "1.5"]),
     ("untangle.iterations", &["0", "100001"]),
     ("untangle.theta", &["1", "1.5"]),
@@ -47,6 +47,8 @@ const BAD: [(&str, &[&str]); 44] = [
     ("optimize.patience", &["0", "1001"]),
     ("optimize.retries", &["4", "1.5"]),
     ("optimize.retry_max_fraction", &["1.5", "1e9"]),
+    ("optimize.retry_below", &["-0.1", "1.5"]),
+    ("optimize.retry_seam_margin", &["-0.1", "0.6"]),
     ("optimize.tolerance", &["1.5", "1e9"]),
     ("optimize.trust_box", &["0", "1.5"]),
     ("pillow.c", &["0", "1.5"]),

@@ -13,6 +13,7 @@ fn config(sweeps: u32) -> Config {
     let mut c = Config::paper_defaults();
     c.optimize.max_sweeps = sweeps;
     c.optimize.allow_inverted = true;
+    c.optimize.retry_below = 0.0;
     c.untangle.max_rounds = 3;
     c
 }
@@ -200,8 +201,8 @@ fn control_points_are_identical_for_one_and_two_threads() {
 /// has 353 inverted elements after smoothing, egea_4500's 25, fish_2674's 1,052, cow_3661's
 /// 905, bunny_4833's 1,387; all end with none (measured worst: duck 0.506, egea 0.617 with
 /// the balanced corner cones, 0.18 and 0.24 without them; fish 0.180, cow 0.316, bunny 0.020
-/// with the seam margin of the surface constraint, 0.008, 0.115 and 6e-15 without it; the
-/// paper's Table 1 reaches 0.01–0.08).
+/// with the seam margin of the surface constraint, 0.008, 0.115 and 6e-15 without it, bunny
+/// 0.063 with the quality retry; the paper's Table 1 reaches 0.01–0.08).
 #[test]
 fn default_quality_pipeline_untangles_paper_meshes() {
     for (rel, goal) in [
@@ -214,8 +215,9 @@ fn default_quality_pipeline_untangles_paper_meshes() {
         // of 0.115 before the seam margin).
         ("paper/cow_3661.obj", 0.25),
         // The smoothed start leaves 1 inverted element, the pillowed one none (worst 0.020;
-        // 6e-15 before the seam margin: a face node pushed onto its seam, a straight angle).
-        ("paper/bunny_4833.obj", 0.01),
+        // 6e-15 before the seam margin: a face node pushed onto its seam, a straight angle),
+        // the quality retry from the pillowed start with the seam margin 0.25 none (0.0635).
+        ("paper/bunny_4833.obj", 0.05),
     ] {
         let e = run(rel, Config::paper_defaults());
         let q = e.resources().quality_report.as_ref().expect("optimised");
@@ -338,6 +340,75 @@ fn the_retries_keep_the_best_attempt() {
     let e2 = run(rel, capped);
     let q2 = e2.resources().quality_report.as_ref().expect("optimised");
     assert_eq!(q2.attempts, vec![a[0].clone()]);
+}
+
+/// The quality retry: when the kept attempt is untangled but its worst value is below
+/// `optimize.retry_below`, one more attempt runs from the same start and boundary mode with
+/// `optimize.retry_seam_margin`, and the better is kept (forced here with `retry_below = 1`:
+/// duck_319 is untangled by its first attempt at the defaults). With the margin equal to
+/// `SEAM_MARGIN` the extra attempt repeats the first one exactly; with `retry_below = 0`
+/// there is none.
+#[test]
+fn the_quality_retry_runs_below_its_threshold_and_keeps_the_better() {
+    use tsolid::quality::surface::SEAM_MARGIN;
+    let rel = "paper/duck_319.obj";
+    let mut forced = Config::paper_defaults();
+    forced.optimize.retry_below = 1.0;
+    let e = run(rel, forced.clone());
+    let qm = e.resources().quality_mesh.as_ref().expect("pillow ran");
+    let q = e.resources().quality_report.as_ref().expect("optimised");
+    let a = &q.attempts;
+    assert_eq!(a.len(), 2, "{a:?}");
+    assert_eq!(a[0].negative, 0, "{a:?}");
+    assert_eq!(a[0].seam_margin, SEAM_MARGIN);
+    assert_eq!(a[1].seam_margin, forced.optimize.retry_seam_margin);
+    assert_eq!(
+        (a[1].start, a[1].sliding_boundary),
+        (a[0].start, a[0].sliding_boundary)
+    );
+    assert_ne!(
+        a[1].worst, a[0].worst,
+        "the margin changes the attempt: {a:?}"
+    );
+    let kept = if a[1].negative < a[0].negative
+        || (a[1].negative == a[0].negative && a[1].worst > a[0].worst)
+    {
+        &a[1]
+    } else {
+        &a[0]
+    };
+    assert_eq!(
+        (q.optimize.after.negative, q.optimize.after.worst),
+        (kept.negative, kept.worst)
+    );
+    let control: Vec<DVec3> = qm
+        .nodes
+        .iter()
+        .map(|&n| e.world().get::<&ControlPoint>(n).expect("optimised").0)
+        .collect();
+    assert_eq!(qm.topology.vhex.report(&control), q.optimize.after);
+
+    let mut same_margin = forced.clone();
+    same_margin.optimize.retry_seam_margin = SEAM_MARGIN;
+    let a1 = &attempts(rel, same_margin);
+    assert_eq!(a1.len(), 2, "{a1:?}");
+    assert_eq!(a1[0], a[0]);
+    assert_eq!(
+        (a1[1].negative, a1[1].worst, a1[1].sweeps),
+        (a1[0].negative, a1[0].worst, a1[0].sweeps)
+    );
+
+    let mut off = forced;
+    off.optimize.retry_below = 0.0;
+    let a2 = &attempts(rel, off);
+    assert_eq!(a2, &vec![a[0].clone()]);
+}
+
+/// The quality attempts of a run of `rel` with `config`.
+fn attempts(rel: &str, config: Config) -> Vec<tsolid::resources::QualityAttempt> {
+    let e = run(rel, config);
+    let q = e.resources().quality_report.as_ref().expect("optimised");
+    q.attempts.clone()
 }
 
 fn q_negative_ok(e: &Engine) -> bool {

@@ -93,6 +93,20 @@ pub struct OptimizeConfig {
     /// inverted (a retry costs a whole attempt, and on meshes that far from untangled none
     /// reached zero: armadillo 8.1 %, sword 2.7 %). Default 0.01. Range [0, 1].
     pub retry_max_fraction: f64,
+    /// When the kept attempt leaves no inverted element but its worst scaled Jacobian is
+    /// below this, `optimize_quality` runs one more attempt (from the kept one's start and
+    /// boundary mode) with boundary copies allowed nearer their seams
+    /// ([`OptimizeConfig::retry_seam_margin`] instead of
+    /// [`crate::quality::surface::SEAM_MARGIN`]) and keeps the better. The margin that keeps
+    /// copies off their seams on most meshes holds some away from where they need to be
+    /// (fandisk: worst 0.011 with 0.5, 0.283 with 0.25). Default 0.1; 0 never retries.
+    /// Range [0, 1].
+    #[serde(default = "default_retry_below")]
+    pub retry_below: f64,
+    /// The seam margin of that attempt (fraction of a copy's home distance from its seam it
+    /// keeps). Default 0.25. Range [0, 0.5].
+    #[serde(default = "default_retry_seam_margin")]
+    pub retry_seam_margin: f64,
     /// Whether `optimize_quality` may end with inverted elements. Default false: it fails with
     /// [`QualityError::TmeshInverted`] (exit code 1, nothing written), since a T-mesh with a
     /// negative Jacobian is not analysis-suitable; true keeps the result with the
@@ -121,6 +135,14 @@ pub enum LpModel {
     Linearised,
 }
 
+fn default_retry_below() -> f64 {
+    OptimizeConfig::paper_defaults().retry_below
+}
+
+fn default_retry_seam_margin() -> f64 {
+    OptimizeConfig::paper_defaults().retry_seam_margin
+}
+
 impl OptimizeConfig {
     /// The defaults (see the field docs).
     pub fn paper_defaults() -> Self {
@@ -135,6 +157,8 @@ impl OptimizeConfig {
             model: LpModel::Linearised,
             retries: 3,
             retry_max_fraction: 0.01,
+            retry_below: 0.1,
+            retry_seam_margin: 0.25,
             allow_inverted: false,
         }
     }
@@ -188,6 +212,18 @@ impl OptimizeConfig {
             self.retry_max_fraction,
             (0.0..=1.0).contains(&self.retry_max_fraction),
             "0 <= retry_max_fraction <= 1",
+        )?;
+        check(
+            "optimize.retry_below",
+            self.retry_below,
+            (0.0..=1.0).contains(&self.retry_below),
+            "0 <= retry_below <= 1",
+        )?;
+        check(
+            "optimize.retry_seam_margin",
+            self.retry_seam_margin,
+            (0.0..=0.5).contains(&self.retry_seam_margin),
+            "0 <= retry_seam_margin <= 0.5",
         )?;
         check(
             "optimize.max_shrinks",

@@ -50,6 +50,7 @@ impl NodeChart {
 pub struct SurfaceConstraint<'a> {
     map: &'a dyn CubeSurfaceMap,
     charts: &'a [NodeChart],
+    margin: f64,
 }
 
 /// Gauss–Newton steps of the pull-back.
@@ -63,16 +64,27 @@ const PULL_BACK_STEPS: usize = 4;
 /// none.
 pub const SEAM_MARGIN: f64 = 0.5;
 
-/// The interval a node's free parameter `axis` may take (see [`SEAM_MARGIN`]).
-fn bounds(c: &NodeChart, axis: usize) -> (f64, f64) {
+/// The interval a node's free parameter `axis` may take with margin `m` (see
+/// [`SEAM_MARGIN`]).
+fn bounds(c: &NodeChart, axis: usize, m: f64) -> (f64, f64) {
     let u0 = c.u0[axis].clamp(0.0, 1.0);
-    (SEAM_MARGIN * u0, 1.0 - SEAM_MARGIN * (1.0 - u0))
+    (m * u0, 1.0 - m * (1.0 - u0))
 }
 
 impl<'a> SurfaceConstraint<'a> {
     /// The constraint of `charts` (one per node) on `map`.
     pub fn new(map: &'a dyn CubeSurfaceMap, charts: &'a [NodeChart]) -> Self {
-        SurfaceConstraint { map, charts }
+        SurfaceConstraint {
+            map,
+            charts,
+            margin: SEAM_MARGIN,
+        }
+    }
+
+    /// The same constraint with seam margin `margin` instead of [`SEAM_MARGIN`] (a fraction
+    /// in \[0, 0.5\]: a smaller one lets boundary copies nearer their seams).
+    pub fn with_margin(self, margin: f64) -> Self {
+        SurfaceConstraint { margin, ..self }
     }
 
     fn tangents(&self, c: &NodeChart) -> [DVec3; 2] {
@@ -126,7 +138,7 @@ impl<'a> SurfaceConstraint<'a> {
             };
             for (k, d) in delta.iter().enumerate().take(n) {
                 let axis = c.axes[k];
-                let (lo, hi) = bounds(c, axis);
+                let (lo, hi) = bounds(c, axis, self.margin);
                 u[axis] = (u[axis] + d).clamp(lo, hi);
             }
             p = self.map.surface_point(u);
@@ -184,7 +196,7 @@ impl NodeConstraint for SurfaceConstraint<'_> {
         }
         let mut u = c.u0;
         for (k, &tk) in t.iter().enumerate().take(n) {
-            let (lo, hi) = bounds(c, c.axes[k]);
+            let (lo, hi) = bounds(c, c.axes[k], self.margin);
             u[c.axes[k]] = tk.clamp(lo, hi);
         }
         let p = self.map.surface_point(u);

@@ -112,6 +112,9 @@ pub struct QualityAttempt {
     pub start: QualityStart,
     /// Whether boundary copies slid in the surface while untangling.
     pub sliding_boundary: bool,
+    /// The seam margin of the boundary copies ([`crate::quality::surface::SEAM_MARGIN`],
+    /// or `optimize.retry_seam_margin` in the quality retry).
+    pub seam_margin: f64,
     /// Inverted elements at the start.
     pub negative_before: u64,
     /// Untangling rounds.
