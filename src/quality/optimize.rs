@@ -99,7 +99,7 @@ pub struct OptimizeConfig {
     /// ([`OptimizeConfig::retry_seam_margin`] instead of
     /// [`crate::quality::surface::SEAM_MARGIN`]) and keeps the better. The margin that keeps
     /// copies off their seams on most meshes holds some away from where they need to be
-    /// (fandisk: worst 0.011 with 0.5, 0.283 with 0.25). Default 0.1; 0 never retries.
+    /// (fandisk: worst 0.011 with 0.5, 0.284 with 0.25). Default 0.1; 0 never retries.
     /// Range [0, 1].
     #[serde(default = "default_retry_below")]
     pub retry_below: f64,
