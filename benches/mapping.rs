@@ -47,3 +47,36 @@ fn mapping_stages(bencher: divan::Bencher, name: &str) {
             engine
         });
 }
+
+/// Meshes whose maps crowd many triangles into a small part of a patch (hand, sword) and
+/// one whose map does not (bunny_4833).
+const CROWDED: [&str; 3] = ["paper/bunny_4833.obj", "hand.obj", "sword.obj"];
+
+/// The inverse map's point location (`PatchMap::locate_on_face`) at the centre of every
+/// mapped triangle of every patch: the queries crowd where the triangles do, as the
+/// surface-constrained moves of the quality stages do.
+#[divan::bench(args = CROWDED, sample_count = 10, sample_size = 1)]
+fn locate_on_face_at_triangle_centres(bencher: divan::Bencher, name: &str) {
+    let mut engine = Engine::new(load(name), Config::paper_defaults()).expect("valid config");
+    engine
+        .run_until(StageId::MapPatches)
+        .expect("mapping succeeds");
+    let map = engine.resources().patch_map.clone().expect("mapped");
+    let queries: Vec<(tsolid::math::cube::CubeFace, glam::DVec2)> = map
+        .faces
+        .iter()
+        .flat_map(|fp| {
+            let s = &fp.solution;
+            s.local_triangles.iter().map(move |t| {
+                let c = t.map(|v| s.uv[v as usize]);
+                (s.face, (c[0] + c[1] + c[2]) / 3.0)
+            })
+        })
+        .collect();
+    bencher.bench_local(|| {
+        queries
+            .iter()
+            .map(|&(face, uv)| map.locate_on_face(face, uv).triangle)
+            .fold(0u64, |a, t| a.wrapping_add(u64::from(t)))
+    });
+}

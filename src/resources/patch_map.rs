@@ -137,7 +137,7 @@ pub struct MappingReport {
 pub struct FacePatch {
     /// The solution (vertices, uv, triangles, flip counts).
     pub solution: PatchSolution,
-    /// Uniform-grid locator over the mapped triangles.
+    /// Locator over the mapped triangles (uniform grid, box trees in crowded cells).
     pub grid: TriangleGrid,
 }
 

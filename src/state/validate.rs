@@ -693,7 +693,7 @@ fn patch_map(map: &PatchMap, input: &InputMesh) -> Check {
             ));
         }
         if fp.grid != TriangleGrid::build(&s.uv, &s.local_triangles) {
-            return Err(bad(r, "faces.grid", f, format!("the locator grid (resolution {}, {} items) is not the one of the patch's triangles", fp.grid.resolution, fp.grid.items.len())));
+            return Err(bad(r, "faces.grid", f, format!("the locator grid (resolution {}, {} items, {} trees) is not the one of the patch's triangles", fp.grid.resolution, fp.grid.items.len(), fp.grid.trees.len())));
         }
     }
     if map.input_triangles != input.triangles {
