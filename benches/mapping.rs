@@ -1,5 +1,6 @@
 //! The four mapping stages (select_corners, trace_cube_edges, partition_patches, map_patches)
-//! on the paper-sized meshes and on igea (268k triangles).
+//! on the paper-sized meshes and on igea (268k triangles), and the inverse map's point
+//! location on meshes whose maps crowd triangles (hand, sword) and one whose map does not.
 //!
 //! Run: `nice cargo bench --bench mapping` (release, the machine's 2 threads).
 
