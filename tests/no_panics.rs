@@ -57,7 +57,12 @@ fn build(mesh: &Path, out: &Path, extra: &[&str]) -> Output {
 /// Asserts exit code 1, a message naming `mesh` and every one of `words` (case-insensitive),
 /// and an output directory without files.
 fn assert_rejected(mesh: &Path, out: &Path, words: &[&str]) {
-    let output = build(mesh, out, &[]);
+    assert_rejected_with(mesh, out, &[], words);
+}
+
+/// [`assert_rejected`] for a build with the arguments `extra`; returns the error output.
+fn assert_rejected_with(mesh: &Path, out: &Path, extra: &[&str], words: &[&str]) -> String {
+    let output = build(mesh, out, extra);
     let stderr = String::from_utf8_lossy(&output.stderr);
     let name = mesh.display().to_string();
     assert_eq!(
@@ -84,6 +89,7 @@ fn assert_rejected(mesh: &Path, out: &Path, words: &[&str]) {
         "{name}: partial outputs {:?}",
         files_in(out)
     );
+    stderr.into_owned()
 }
 
 /// Expected defect words for each mesh of `tests/data/meshes/invalid/` (from its MANIFEST row).
@@ -675,15 +681,12 @@ fn an_inverted_t_mesh_fails_unless_allowed() {
 fn corners_the_map_cannot_flatten_are_a_named_error() {
     let out = scratch("flatten").join("out");
     let sword = common::data_path("meshes/sword.obj");
-    let output = build(
+    let stderr = assert_rejected_with(
         &sword,
         &out,
         &["--corners", "22129,9809,13858,7720,22097,9819,14061,7963"],
+        &[],
     );
-    let stderr = String::from_utf8_lossy(&output.stderr);
-    assert_eq!(output.status.code(), Some(1), "{stderr}");
-    assert!(stderr.starts_with("error: "), "{stderr}");
-    assert!(!stderr.contains("panicked"), "{stderr}");
     for w in [
         "stage map_patches failed: patch 3: 1018 triangles are flipped or degenerate",
         "(726 with cotangent weights)",
@@ -693,9 +696,4 @@ fn corners_the_map_cannot_flatten_are_a_named_error() {
     ] {
         assert!(stderr.contains(w), "{w:?} missing from {stderr}");
     }
-    assert!(
-        files_in(&out).is_empty(),
-        "partial outputs {:?}",
-        files_in(&out)
-    );
 }

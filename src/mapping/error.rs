@@ -115,16 +115,14 @@ pub enum MappingError {
 
 /// What [`MappingError::FlippedTriangles`] says about its patch's compression.
 fn compression_advice(shortest_edge: f64) -> String {
-    if shortest_edge < 1e-12 {
-        format!(
-            "its shortest mapped edge is {shortest_edge:.1e}, so the map compresses part of \
-             the patch to the resolution of the cube coordinates (2^-52; a long thin part of \
-             the surface between its corners). Other cube corners (--corners) give another map"
-        )
+    let cause = if shortest_edge < 1e-12 {
+        ", so the map compresses part of the patch to the resolution of the cube coordinates \
+         (2^-52; a long thin part of the surface between its corners)"
     } else {
-        format!(
-            "its shortest mapped edge is {shortest_edge:.1e}. Other cube corners (--corners) \
-             give another map"
-        )
-    }
+        ""
+    };
+    format!(
+        "its shortest mapped edge is {shortest_edge:.1e}{cause}. Other cube corners (--corners) \
+         give another map"
+    )
 }

@@ -110,6 +110,12 @@ impl BoxTree {
     }
 }
 
+/// The cell column (or row) of coordinate `x` in a grid of `resolution` cells per side,
+/// clamped to the grid (the build and the queries must agree on it exactly).
+fn cell_of(resolution: usize, x: f64) -> usize {
+    ((x * resolution as f64).floor().max(0.0) as usize).min(resolution - 1)
+}
+
 /// A uniform grid over [0,1]² listing, per cell, the triangles whose bounding box meets it;
 /// crowded cells also have a [`BoxTree`].
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -130,8 +136,7 @@ impl TriangleGrid {
     /// Buckets `triangles` (indices into `uv`).
     pub fn build(uv: &[DVec2], triangles: &[[u32; 3]]) -> TriangleGrid {
         let resolution = ((triangles.len() as f64 / 2.0).sqrt().ceil() as usize).clamp(1, 4096);
-        let r = resolution as f64;
-        let cell = |x: f64| ((x * r).floor().max(0.0) as usize).min(resolution - 1);
+        let cell = |x: f64| cell_of(resolution, x);
         let boxes: Vec<(DVec2, DVec2)> = triangles
             .iter()
             .map(|t| {
@@ -194,8 +199,7 @@ impl TriangleGrid {
         p: DVec2,
     ) -> Option<(u32, [f64; 3])> {
         let mut best: Option<(f64, u32, [f64; 3])> = None;
-        let r = self.resolution as f64;
-        let cell = |x: f64| ((x * r).floor().max(0.0) as usize).min(self.resolution - 1);
+        let cell = |x: f64| cell_of(self.resolution, x);
         let c = cell(p.y) * self.resolution + cell(p.x);
         let list = &self.items[self.offsets[c] as usize..self.offsets[c + 1] as usize];
         let found;
@@ -286,7 +290,7 @@ mod tests {
     }
 
     #[test]
-    fn the_quadtree_finds_what_a_scan_of_every_triangle_finds() {
+    fn the_box_trees_find_what_a_scan_of_every_triangle_finds() {
         for power in [1, 4, 8] {
             let (uv, tris) = crowded(40, power);
             let grid = TriangleGrid::build(&uv, &tris);
