@@ -1,6 +1,6 @@
 //! Bézier extraction kernels per 1,000 elements: rational Bézier form from the extraction
 //! operator M (weights and points), Gauss-point scaled Jacobians, and the det-J certificate;
-//! single-threaded and on a 2-thread pool.
+//! single-threaded and on a 2-thread pool; and the `tspline.iga` text of the 1,000 elements.
 //!
 //! `cargo bench --bench bezier`
 
@@ -203,4 +203,46 @@ fn surface_distance_egea(bencher: divan::Bencher) {
             &mesh.triangles,
         )
     });
+}
+
+/// `tspline.iga` text of the 1,000 elements (ids 0.., unit weights), streamed into memory.
+fn write_iga(inputs: &[Input]) -> usize {
+    use tsolid::io::iga::{write_iga_to, IgaElementRef, IgaIds};
+    let ids: Vec<Vec<u32>> = inputs
+        .iter()
+        .map(|i| (0..i.weights.len() as u32).collect())
+        .collect();
+    let nodes: Vec<DVec3> = inputs
+        .iter()
+        .flat_map(|i| i.points.iter().copied())
+        .collect();
+    let weights = vec![1.0; nodes.len()];
+    let elements = inputs.iter().zip(&ids).map(|(i, ids)| IgaElementRef {
+        degrees: [3, 3, 3],
+        nodes: IgaIds::Narrow(ids),
+        operator: &i.m,
+    });
+    let mut out = Vec::new();
+    write_iga_to(&mut out, &nodes, &weights, elements, &[]).expect("writes into memory");
+    out.len()
+}
+
+/// [`write_iga`] on a pool of `threads`.
+fn bench_iga(bencher: divan::Bencher, threads: usize) {
+    let inputs = inputs();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .expect("thread pool");
+    bencher.bench_local(|| pool.install(|| write_iga(&inputs)));
+}
+
+#[divan::bench(sample_count = 5)]
+fn iga_write_1000_single(bencher: divan::Bencher) {
+    bench_iga(bencher, 1);
+}
+
+#[divan::bench(sample_count = 5)]
+fn iga_write_1000_two_threads(bencher: divan::Bencher) {
+    bench_iga(bencher, 2);
 }

@@ -69,6 +69,16 @@ impl Engine {
         self.pool = Some(pool);
     }
 
+    /// Runs `f` inside the engine's thread pool (the caller's current pool without one):
+    /// what a host does beside the stages, such as writing the outputs, keeps to the threads
+    /// the stages have.
+    pub fn install<R: Send>(&self, f: impl FnOnce() -> R + Send) -> R {
+        match &self.pool {
+            Some(pool) => pool.install(f),
+            None => f(),
+        }
+    }
+
     /// Installs a progress receiver (the CLI's progress bars); the default ignores progress.
     pub fn set_progress(&mut self, progress: Arc<dyn Progress>) {
         self.progress = progress;

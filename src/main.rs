@@ -332,8 +332,10 @@ fn finish(engine: &Engine, out: &Outputs<'_>) -> anyhow::Result<()> {
         engine.save_state(&mut bytes)?;
         outputs.push((path.to_path_buf(), OutputBody::Bytes(bytes)));
     }
-    // All or none: every file is written to a temporary file first, then all are renamed.
-    tsolid::io::write_files_atomic(&outputs)
+    // All or none: every file is written to a temporary file first, then all are renamed
+    // (inside the engine's pool: `tspline.iga` is formatted in parallel).
+    engine
+        .install(|| tsolid::io::write_files_atomic(&outputs))
         .map_err(|(path, source)| Error::Write { path, source })?;
     for why in &skipped {
         eprintln!("warning: {why}");

@@ -290,6 +290,15 @@ pub const MAX_WITNESSES: usize = 8;
 pub(super) struct Table {
     value: Vec<[f64; 64]>,
     grad: Vec<[[f64; 64]; 3]>,
+    /// The standard samples' entries transposed, per Bernstein function its values (and
+    /// gradients) at the [`NS`] samples: [`row_at_samples`] runs over the samples innermost.
+    by_function: Box<ByFunction>,
+}
+
+/// Per Bernstein function `j`: `value[j][q]` and `grad[k][j][q]` at the standard samples.
+struct ByFunction {
+    value: [[f64; NS]; 64],
+    grad: [[[f64; NS]; 64]; 3],
 }
 
 impl Table {
@@ -333,9 +342,21 @@ pub(super) fn table() -> Table {
     let mut t = Table {
         value: Vec::with_capacity(NS),
         grad: Vec::with_capacity(NS),
+        by_function: Box::new(ByFunction {
+            value: [[0.0; NS]; 64],
+            grad: [[[0.0; NS]; 64]; 3],
+        }),
     };
     for s in samples() {
         t.push(s);
+    }
+    for q in 0..NS {
+        for j in 0..64 {
+            t.by_function.value[j][q] = t.value[q][j];
+            for k in 0..3 {
+                t.by_function.grad[k][j][q] = t.grad[q][k][j];
+            }
+        }
     }
     t
 }
@@ -356,6 +377,53 @@ pub(super) fn row_at(t: &Table, row: &[f64], q: usize) -> (f64, DVec3) {
     (n, DVec3::from_array(d))
 }
 
+/// [`row_at`] at every sample of an element with witness set `set`: per sample the same
+/// sums in the same order (so the same bits), with the samples innermost over the
+/// transposed table (the standard samples), then the witness slots of the set one by one.
+pub(super) fn row_at_samples(t: &Table, row: &[f64], set: u32) -> RowAtSamples {
+    let bf = &*t.by_function;
+    let mut n = [0.0; NS];
+    let mut d = [[0.0; NS]; 3];
+    for (j, &m) in row.iter().enumerate().take(64) {
+        if m != 0.0 {
+            for (nq, v) in n.iter_mut().zip(&bf.value[j]) {
+                *nq += m * v;
+            }
+            for (dk, gk) in d.iter_mut().zip(&bf.grad) {
+                for (dq, g) in dk.iter_mut().zip(&gk[j]) {
+                    *dq += m * g;
+                }
+            }
+        }
+    }
+    if set != 0 {
+        for q in WITNESS_SLOTS {
+            let (v, g) = row_at(t, row, Table::index(set, q));
+            n[q] = v;
+            for k in 0..3 {
+                d[k][q] = g[k];
+            }
+        }
+    }
+    RowAtSamples { n, d }
+}
+
+/// A row's values `n[q]` and gradients `d[k][q]` at the samples ([`row_at_samples`]).
+pub(super) struct RowAtSamples {
+    n: [f64; NS],
+    d: [[f64; NS]; 3],
+}
+
+impl RowAtSamples {
+    /// Value and gradient at sample `q`.
+    pub(super) fn at(&self, q: usize) -> (f64, DVec3) {
+        (
+            self.n[q],
+            DVec3::new(self.d[0][q], self.d[1][q], self.d[2][q]),
+        )
+    }
+}
+
 /// Per element and sample: weight W, its gradient, and the Jacobian matrix.
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Sample {
@@ -372,21 +440,28 @@ pub(super) fn element_samples(
     weights: &[f64],
     control: &[DVec3],
 ) -> [Sample; NS] {
-    std::array::from_fn(|q| {
-        let (mut w, mut dw, mut h, mut dh) = (0.0, DVec3::ZERO, DVec3::ZERO, [DVec3::ZERO; 3]);
-        let q = Table::index(set, q);
-        for (r, &f) in cell.functions.iter().enumerate() {
-            let (n, g) = row_at(t, &cell.operator[64 * r..64 * r + 64], q);
-            let wf = weights[f as usize];
-            let c = control[f as usize];
-            w += wf * n;
-            dw += wf * g;
-            h += wf * n * c;
+    // Per sample the sums over the rows in row order, as a loop over the samples per row.
+    let mut w = [0.0; NS];
+    let mut dw = [DVec3::ZERO; NS];
+    let mut h = [DVec3::ZERO; NS];
+    let mut dh = [[DVec3::ZERO; 3]; NS];
+    for (r, &f) in cell.functions.iter().enumerate() {
+        let at = row_at_samples(t, &cell.operator[64 * r..64 * r + 64], set);
+        let wf = weights[f as usize];
+        let c = control[f as usize];
+        for q in 0..NS {
+            let (n, g) = at.at(q);
+            w[q] += wf * n;
+            dw[q] += wf * g;
+            h[q] += wf * n * c;
             for k in 0..3 {
-                dh[k] += wf * g[k] * c;
+                dh[q][k] += wf * g[k] * c;
             }
         }
-        let x = h / w;
+    }
+    std::array::from_fn(|q| {
+        let (w, dw, dh) = (w[q], dw[q], dh[q]);
+        let x = h[q] / w;
         let cols = [0, 1, 2].map(|k| (dh[k] - x * dw[k]) / w);
         Sample {
             w,
@@ -518,8 +593,9 @@ pub fn optimize_control_points(
                         let cell = &cells[e as usize];
                         let row = &cell.operator[64 * r as usize..64 * r as usize + 64];
                         let d = &data[e as usize];
+                        let at = row_at_samples(t, row, set[e as usize]);
                         std::array::from_fn(|q| {
-                            let (n, g) = row_at(t, row, Table::index(set[e as usize], q));
+                            let (n, g) = at.at(q);
                             let s = &d[q];
                             wa * (g * s.w - n * s.dw) / (s.w * s.w)
                         })
@@ -882,6 +958,38 @@ pub(super) mod tests {
         [n % 4, (n / 4) % 4, n / 16]
             .iter()
             .all(|&c| c == 0 || c == 3)
+    }
+
+    proptest::proptest! {
+        /// The all-samples evaluation has `row_at`'s bits at every sample, with and without
+        /// a witness set, for rows with zero entries (skipped by both).
+        #[test]
+        fn row_at_samples_has_the_bits_of_row_at(
+            entries in proptest::collection::vec((-2.0f64..2.0, 0u8..3), 64),
+            w in (0.0f64..1.0, 0.0f64..1.0, 0.0f64..1.0),
+        ) {
+            let row: Vec<f64> = entries
+                .iter()
+                .map(|&(v, z)| if z == 0 { 0.0 } else { v })
+                .collect();
+            let mut t = table();
+            // Witness set 1: its slots at points of their own.
+            for i in 0..MAX_WITNESSES {
+                let p = DVec3::new(w.0, w.1, w.2) * ((i + 1) as f64 / MAX_WITNESSES as f64);
+                t.push(p);
+            }
+            for set in [0u32, 1] {
+                let all = row_at_samples(&t, &row, set);
+                for q in 0..NS {
+                    let (n, g) = row_at(&t, &row, Table::index(set, q));
+                    let (an, ag) = all.at(q);
+                    proptest::prop_assert_eq!(an.to_bits(), n.to_bits(), "set {} sample {}", set, q);
+                    for k in 0..3 {
+                        proptest::prop_assert_eq!(ag[k].to_bits(), g[k].to_bits());
+                    }
+                }
+            }
+        }
     }
 
     fn config() -> FitConfig {

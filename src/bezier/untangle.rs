@@ -30,8 +30,8 @@ use glam::{DMat3, DVec3};
 
 use super::jacobian::scaled_jacobian;
 use super::optimize::{
-    element_samples, movable_functions_below, row_at, sample_worst, table, ControlNet, Sample,
-    SplineCell, Table, NS,
+    element_samples, movable_functions_below, row_at_samples, sample_worst, table, ControlNet,
+    Sample, SplineCell, Table, NS,
 };
 use crate::math::lbfgs::{self, LbfgsConfig};
 use crate::par;
@@ -95,7 +95,8 @@ struct Active {
 
 /// Energy, per-row gradient (in the order of `blocks`), smallest normalised determinant and
 /// worst scaled Jacobian of one active element at displacements `x` (3 per moving node, in
-/// units of `unit`).
+/// units of `unit`); with `with_grad` the gradient is computed and the worst value is not
+/// (it is ∞).
 fn element_energy(
     a: &Active,
     x: &[f64],
@@ -137,7 +138,6 @@ fn element_energy(
         let (eq, dj, det) = jacobian_energy(&jn, eps, theta);
         e += eq;
         dmin = dmin.min(det);
-        worst = worst.min(scaled_jacobian(j));
         if with_grad {
             // dE/dδ_A = Σ_k (dE/dJ̃_k / h_k) g_A[k].
             let djh = [dj[0] * a.inv_h[0], dj[1] * a.inv_h[1], dj[2] * a.inv_h[2]];
@@ -145,6 +145,10 @@ fn element_energy(
                 *gr +=
                     djh[0] * f64::from(g[0]) + djh[1] * f64::from(g[1]) + djh[2] * f64::from(g[2]);
             }
+        } else {
+            // The worst value is for the rounds' bookkeeping, not for the minimiser's
+            // energy-and-gradient calls.
+            worst = worst.min(scaled_jacobian(j));
         }
     }
     (e, grad, dmin, worst)
@@ -245,8 +249,9 @@ pub(super) fn untangle_samples(
             .map(|(r, &f)| {
                 let row = &cell.operator[64 * r..64 * r + 64];
                 let wf = weights[f as usize];
+                let at = row_at_samples(t, row, set[e as usize]);
                 let g: [DVec3; NS] = std::array::from_fn(|q| {
-                    let (n, g) = row_at(t, row, Table::index(set[e as usize], q));
+                    let (n, g) = at.at(q);
                     let s = &d[q];
                     wf * (g * s.w - n * s.dw) / (s.w * s.w)
                 });
@@ -435,6 +440,7 @@ pub(super) fn untangle_samples(
 
 #[cfg(test)]
 mod tests {
+    use super::super::optimize::row_at;
     use super::super::optimize::tests::{corner, lattice};
     use super::*;
 

@@ -20,7 +20,6 @@
 use std::fmt::Write as _;
 
 use glam::DVec3;
-use smallvec::SmallVec;
 
 /// One Bézier element of the file.
 #[derive(Debug, Clone, PartialEq)]
@@ -138,7 +137,7 @@ impl IgaIds<'_> {
     }
 
     /// The ids as one line.
-    fn push_line(&self, s: &mut String) {
+    fn push_line(&self, s: &mut Text) {
         match self {
             IgaIds::Wide(ids) => write_tokens(s, ids.iter()),
             IgaIds::Narrow(ids) => write_tokens(s, ids.iter()),
@@ -187,8 +186,9 @@ pub fn write_iga(volume: &IgaVolume) -> String {
 }
 
 /// Streams the file of `nodes` (with `weights`), `elements` and `sets` to `out` in pieces of
-/// about 64 KiB: the bytes of [`write_iga`] without the whole text in memory (the bunny's
-/// file is 4.5 GB). `elements` is counted for the `elemN` line.
+/// about 64 KiB (the elements: in windows of [`WINDOW_ELEMENTS`], formatted in parallel on
+/// the current thread pool): the bytes of [`write_iga`] without the whole text in memory (the
+/// bunny's file is 4.5 GB). `elements` is counted for the `elemN` line.
 pub fn write_iga_to<'a, W: std::io::Write + ?Sized>(
     out: &mut W,
     nodes: &[DVec3],
@@ -196,7 +196,7 @@ pub fn write_iga_to<'a, W: std::io::Write + ?Sized>(
     elements: impl ExactSizeIterator<Item = IgaElementRef<'a>>,
     sets: &[IgaSet],
 ) -> std::io::Result<()> {
-    let mut s = String::with_capacity(2 * CHUNK);
+    let mut s = Text::with_capacity(2 * CHUNK);
     s.push_str("# tsolid solid T-spline, Bezier extraction (volume variant of the Rhino T-spline .iga layout)\n");
     s.push_str("# rows: one per active T-spline function, columns: Bernstein index, xi fastest (Zhang-Wang-Hughes Eq. 9)\n");
     s.push_str("# boundary convention: every T-spline function vanishes on the boundary (zero knot intervals),\n");
@@ -206,39 +206,42 @@ pub fn write_iga_to<'a, W: std::io::Write + ?Sized>(
     s.push_str("type volume\n");
     let _ = writeln!(s, "nodeN {}", nodes.len());
     let _ = writeln!(s, "elemN {}", elements.len());
-    let mut spill = |s: &mut String, at: usize| -> std::io::Result<()> {
-        if s.len() >= at {
-            out.write_all(s.as_bytes())?;
-            s.clear();
+    fn spill<W: std::io::Write + ?Sized>(
+        out: &mut W,
+        s: &mut Text,
+        at: usize,
+    ) -> std::io::Result<()> {
+        if s.0.len() >= at {
+            out.write_all(&s.0)?;
+            s.0.clear();
         }
         Ok(())
-    };
+    }
     for (p, w) in nodes.iter().zip(weights) {
         s.push_str("node");
         for v in [p.x, p.y, p.z, *w] {
-            s.push(' ');
+            s.push(b' ');
             push_f64(&mut s, v);
         }
-        s.push('\n');
-        spill(&mut s, CHUNK)?;
+        s.push(b'\n');
+        spill(out, &mut s, CHUNK)?;
     }
-    for e in elements {
-        let [p0, p1, p2] = e.degrees;
-        let _ = writeln!(s, "belem {} {p0} {p1} {p2}", e.nodes.len());
-        e.nodes.push_line(&mut s);
-        let width = (p0 + 1) * (p1 + 1) * (p2 + 1);
-        for row in e.operator.chunks(width.max(1)) {
-            let mut first = true;
-            for v in row {
-                if !first {
-                    s.push(' ');
-                }
-                first = false;
-                push_f64(&mut s, *v);
+    // The elements are formatted in parallel, a window at a time, in batches written in
+    // order: the same bytes as one after the other, with at most a window's text in memory.
+    spill(out, &mut s, 0)?;
+    let elements: Vec<IgaElementRef<'a>> = elements.collect();
+    for window in elements.chunks(WINDOW_ELEMENTS) {
+        let batches: Vec<&[IgaElementRef<'a>]> = window.chunks(BATCH_ELEMENTS).collect();
+        let texts = crate::par::map(&batches, |batch| {
+            let mut t = Text::default();
+            for e in *batch {
+                push_element(&mut t, e);
             }
-            s.push('\n');
+            t
+        });
+        for t in texts {
+            out.write_all(&t.0)?;
         }
-        spill(&mut s, CHUNK)?;
     }
     for set in sets {
         let kind = match set.kind {
@@ -249,20 +252,217 @@ pub fn write_iga_to<'a, W: std::io::Write + ?Sized>(
         for id in &set.ids {
             let _ = write!(s, " {id}");
         }
-        s.push('\n');
-        spill(&mut s, CHUNK)?;
+        s.push(b'\n');
+        spill(out, &mut s, CHUNK)?;
     }
-    spill(&mut s, 0)?;
+    spill(out, &mut s, 0)?;
     out.flush()
 }
 
-/// A stack buffer for one formatted number (`{:e}` of an f64 is at most 24 bytes).
-struct NumBuf {
+/// Elements per formatting task of [`write_iga_to`].
+const BATCH_ELEMENTS: usize = 16;
+
+/// Elements formatted before their text is written (the bunny's 102,678 elements average
+/// 44 KB of text each, so a window is about 45 MB).
+const WINDOW_ELEMENTS: usize = 1024;
+
+/// One element's `belem` line, node-id line and operator rows.
+fn push_element(s: &mut Text, e: &IgaElementRef<'_>) {
+    let [p0, p1, p2] = e.degrees;
+    let _ = writeln!(s, "belem {} {p0} {p1} {p2}", e.nodes.len());
+    e.nodes.push_line(s);
+    let width = (p0 + 1) * (p1 + 1) * (p2 + 1);
+    for row in e.operator.chunks(width.max(1)) {
+        let mut first = true;
+        for v in row {
+            if !first {
+                s.push(b' ');
+            }
+            first = false;
+            push_f64(s, *v);
+        }
+        s.push(b'\n');
+    }
+}
+
+/// Appends the shorter of the plain (`{}`) and the scientific (`{:e}`) shortest round-trip
+/// form of `v`; the plain one when it has at most 6 characters or is not longer. Both forms
+/// have the same shortest digits, so `v` is formatted once (by `zmij`, a Schubfach
+/// formatter: the same shortest digits as the standard library's, several times faster) and
+/// the form is laid out from its digits and exponent (the same bytes `{}` or `{:e}` write).
+fn push_f64(s: &mut Text, v: f64) {
+    if v == 0.0 {
+        s.push_str(if v.is_sign_negative() { "-0" } else { "0" });
+        return;
+    }
+    if !v.is_finite() {
+        let _ = write!(s, "{v}");
+        return;
+    }
+    let mut zb = zmij::Buffer::new();
+    let mut std_text = StdText {
+        bytes: [0; 32],
+        len: 0,
+    };
+    let text = if tie_possible(v) {
+        // zmij breaks a tie between two shortest candidates to even, the standard library
+        // upwards: these few numbers take the standard library's digits.
+        if write!(std_text, "{v:e}").is_err() {
+            let _ = write!(s, "{v}");
+            return;
+        }
+        &std_text.bytes[..std_text.len]
+    } else {
+        zb.format_finite(v).as_bytes()
+    };
+    let negative = text.first() == Some(&b'-');
+    let body = &text[usize::from(negative)..];
+    let (mantissa, e10) = match body.iter().position(|&b| b == b'e' || b == b'E') {
+        Some(p) => (&body[..p], parse_exponent(&body[p + 1..])),
+        None => (body, 0),
+    };
+    // The significant digits (no leading or trailing zeros) and the decimal exponent of the
+    // first one.
+    let mut digits = [0u8; 32];
+    let mut n = 0usize;
+    let mut int_len = mantissa
+        .iter()
+        .position(|&b| b == b'.')
+        .unwrap_or(mantissa.len()) as i64;
+    for &b in mantissa {
+        if b == b'.' {
+            continue;
+        }
+        if n == 0 && b == b'0' {
+            int_len -= 1;
+        } else if n < digits.len() {
+            digits[n] = b;
+            n += 1;
+        }
+    }
+    while n > 0 && digits[n - 1] == b'0' {
+        n -= 1;
+    }
+    if n == 0 {
+        let _ = write!(s, "{v}");
+        return;
+    }
+    let digits = &digits[..n];
+    let exp = int_len - 1 + e10;
+    let n = n as i64;
+    let sign = i64::from(negative);
+    let plain_len = sign
+        + if exp >= n - 1 {
+            exp + 1
+        } else if exp >= 0 {
+            n + 1
+        } else {
+            n + 1 - exp
+        };
+    let exp_abs = exp.unsigned_abs();
+    let exp_digits = match exp_abs {
+        0..=9 => 1,
+        10..=99 => 2,
+        _ => 3,
+    };
+    let sci_len = sign + n + i64::from(n > 1) + 1 + i64::from(exp < 0) + exp_digits;
+    let out = &mut s.0;
+    if negative {
+        out.push(b'-');
+    }
+    if plain_len > 6 && sci_len < plain_len {
+        out.push(digits[0]);
+        if n > 1 {
+            out.push(b'.');
+            out.extend_from_slice(&digits[1..]);
+        }
+        out.push(b'e');
+        if exp < 0 {
+            out.push(b'-');
+        }
+        if exp_abs >= 100 {
+            out.push(b'0' + (exp_abs / 100) as u8);
+        }
+        if exp_abs >= 10 {
+            out.push(b'0' + (exp_abs / 10 % 10) as u8);
+        }
+        out.push(b'0' + (exp_abs % 10) as u8);
+    } else if exp >= n - 1 {
+        out.extend_from_slice(digits);
+        out.extend(std::iter::repeat_n(b'0', (exp - (n - 1)) as usize));
+    } else if exp >= 0 {
+        let point = (exp + 1) as usize;
+        out.extend_from_slice(&digits[..point]);
+        out.push(b'.');
+        out.extend_from_slice(&digits[point..]);
+    } else {
+        out.extend_from_slice(b"0.");
+        out.extend(std::iter::repeat_n(b'0', (-exp - 1) as usize));
+        out.extend_from_slice(digits);
+    }
+}
+
+/// The writer's text: ASCII bytes (numbers are laid out byte by byte, with no UTF-8 checks).
+#[derive(Debug, Default)]
+struct Text(Vec<u8>);
+
+impl Text {
+    fn with_capacity(n: usize) -> Self {
+        Text(Vec::with_capacity(n))
+    }
+
+    fn push_str(&mut self, s: &str) {
+        self.0.extend_from_slice(s.as_bytes());
+    }
+
+    fn push(&mut self, b: u8) {
+        self.0.push(b);
+    }
+}
+
+impl std::fmt::Write for Text {
+    fn write_str(&mut self, s: &str) -> std::fmt::Result {
+        self.push_str(s);
+        Ok(())
+    }
+}
+
+/// Whether `v` (finite, non-zero) can lie exactly halfway between two shortest decimal
+/// candidates. Such a midpoint `(10 D + 5) · 10^k` has at most 18 significant digits (`D` has
+/// at most 17), and an integer `v` is never one (its rounding interval is narrower than the
+/// candidates' spacing at its last digit); a `v = m · 2^−j` with `m` odd has the `m · 5^j` of
+/// its exact decimal expansion as significant digits, so it can be one only when that is
+/// below 2^61 (≥ 19 digits above). Typical operator entries (j ≈ 50) are far above; short
+/// dyadic ones (0.25, 1.375) are below and take the standard library's path.
+fn tie_possible(v: f64) -> bool {
+    let bits = v.to_bits();
+    let biased = ((bits >> 52) & 0x7ff) as i64;
+    let fraction = bits & ((1u64 << 52) - 1);
+    let (m, e2) = if biased == 0 {
+        (fraction, -1074)
+    } else {
+        (fraction | (1u64 << 52), biased - 1075)
+    };
+    if m == 0 {
+        return false;
+    }
+    let t = i64::from(m.trailing_zeros());
+    let j = -(e2 + t);
+    if j <= 0 {
+        return false;
+    }
+    let odd_bits = i64::from(64 - (m >> t).leading_zeros());
+    // log2(m · 5^j) ≥ (bits of m) − 1 + j log2(5); a margin of one bit.
+    (odd_bits - 1) as f64 + 2.321_928_094_887_362 * j as f64 <= 62.0
+}
+
+/// A stack buffer for the standard library's `{:e}` of one number (at most 24 bytes).
+struct StdText {
     bytes: [u8; 32],
     len: usize,
 }
 
-impl std::fmt::Write for NumBuf {
+impl std::fmt::Write for StdText {
     fn write_str(&mut self, s: &str) -> std::fmt::Result {
         let end = self.len + s.len();
         let slot = self.bytes.get_mut(self.len..end).ok_or(std::fmt::Error)?;
@@ -272,75 +472,34 @@ impl std::fmt::Write for NumBuf {
     }
 }
 
-/// Appends the shorter of the plain (`{}`) and the scientific (`{:e}`) shortest round-trip
-/// form of `v`; the plain one when it has at most 6 characters or is not longer. Both forms
-/// have the same shortest digits, so `v` is formatted once, as `{:e}`, and the plain form is
-/// laid out from its digits and exponent (the same bytes `{}` writes).
-fn push_f64(s: &mut String, v: f64) {
-    if v == 0.0 {
-        s.push_str(if v.is_sign_negative() { "-0" } else { "0" });
-        return;
-    }
-    let mut buf = NumBuf {
-        bytes: [0; 32],
-        len: 0,
+/// The decimal exponent after a formatter's `e` (an optional sign, then digits).
+fn parse_exponent(b: &[u8]) -> i64 {
+    let (negative, digits) = match b.first() {
+        Some(b'-') => (true, &b[1..]),
+        Some(b'+') => (false, &b[1..]),
+        _ => (false, b),
     };
-    if write!(buf, "{v:e}").is_err() {
-        let _ = write!(s, "{v}");
-        return;
-    }
-    let sci = &buf.bytes[..buf.len];
-    let negative = sci.first() == Some(&b'-');
-    let body = &sci[usize::from(negative)..];
-    let e = body.iter().position(|&b| b == b'e').unwrap_or(body.len());
-    let digits: SmallVec<[u8; 20]> = body[..e].iter().copied().filter(|&b| b != b'.').collect();
-    let exp: i64 = std::str::from_utf8(&body[(e + 1).min(body.len())..])
-        .ok()
-        .and_then(|x| x.parse().ok())
-        .unwrap_or(0);
-    let n = digits.len() as i64;
-    let plain_len = usize::from(negative) as i64
-        + if exp >= n - 1 {
-            exp + 1
-        } else if exp >= 0 {
-            n + 1
-        } else {
-            n + 1 - exp
-        };
-    if plain_len > 6 && (sci.len() as i64) < plain_len {
-        // `{:e}` is ASCII.
-        s.extend(sci.iter().map(|&b| b as char));
-        return;
-    }
+    let e = digits
+        .iter()
+        .take_while(|d| d.is_ascii_digit())
+        .fold(0i64, |e, d| 10 * e + i64::from(d - b'0'));
     if negative {
-        s.push('-');
-    }
-    let digit = |d: &u8| *d as char;
-    if exp >= n - 1 {
-        s.extend(digits.iter().map(digit));
-        s.extend(std::iter::repeat_n('0', (exp - (n - 1)) as usize));
-    } else if exp >= 0 {
-        let point = (exp + 1) as usize;
-        s.extend(digits[..point].iter().map(digit));
-        s.push('.');
-        s.extend(digits[point..].iter().map(digit));
+        -e
     } else {
-        s.push_str("0.");
-        s.extend(std::iter::repeat_n('0', (-exp - 1) as usize));
-        s.extend(digits.iter().map(digit));
+        e
     }
 }
 
-fn write_tokens<T: std::fmt::Display>(s: &mut String, items: impl Iterator<Item = T>) {
+fn write_tokens<T: std::fmt::Display>(s: &mut Text, items: impl Iterator<Item = T>) {
     let mut first = true;
     for v in items {
         if !first {
-            s.push(' ');
+            s.push(b' ');
         }
         first = false;
         let _ = write!(s, "{v}");
     }
-    s.push('\n');
+    s.push(b'\n');
 }
 
 /// Token stream over non-comment lines, with 1-based line numbers and token indices.
@@ -495,6 +654,13 @@ pub fn parse_iga(text: &str) -> Result<IgaVolume, IgaError> {
 mod tests {
     use super::*;
 
+    /// The writer's number layout, into a `String`.
+    fn push_f64(s: &mut String, v: f64) {
+        let mut t = Text::default();
+        super::push_f64(&mut t, v);
+        s.push_str(std::str::from_utf8(&t.0).expect("ASCII"));
+    }
+
     proptest::proptest! {
         /// Every finite f64 reads back bit for bit, never longer than `{:e}`.
         #[test]
@@ -526,15 +692,19 @@ mod tests {
     }
 
     proptest::proptest! {
-        /// The one-pass writer writes the two-pass writer's bytes: for any bits, and for
-        /// round decimals of every magnitude (the plain/scientific boundary cases).
+        /// The one-pass writer writes the two-pass writer's bytes: for any bits, for round
+        /// decimals of every magnitude (the plain/scientific boundary cases), and for short
+        /// dyadic numbers near 2^53 (where two shortest candidates can tie).
         #[test]
         fn one_pass_writes_the_two_pass_bytes(
             bits in proptest::prelude::any::<u64>(),
             mantissa in 1u64..100_000_000,
             exp in -330i32..310,
+            dyadic in (1u64 << 40)..(1u64 << 53),
+            shift in 1i32..8,
         ) {
-            for v in [f64::from_bits(bits), mantissa as f64 * 10f64.powi(exp), -(mantissa as f64) * 10f64.powi(exp)] {
+            let tie_prone = dyadic as f64 * 2f64.powi(-shift);
+            for v in [f64::from_bits(bits), mantissa as f64 * 10f64.powi(exp), -(mantissa as f64) * 10f64.powi(exp), tie_prone, -tie_prone] {
                 if !v.is_finite() {
                     continue;
                 }
@@ -607,9 +777,11 @@ mod tests {
         .expect("writes");
         assert_eq!(out.0, text.as_bytes(), "u32 ids write the same text");
         assert!(out.1.len() > 5, "{} pieces", out.1.len());
-        // A piece is at most one chunk plus one element's text.
+        // A piece is at most one chunk plus one element's text, or one batch of elements.
         assert!(
-            out.1.iter().all(|&n| n < CHUNK + 8 * 64 * 24 + 200),
+            out.1
+                .iter()
+                .all(|&n| n < CHUNK.max(BATCH_ELEMENTS * (8 * 64 * 24 + 200))),
             "{:?}",
             out.1
         );
@@ -619,6 +791,13 @@ mod tests {
     /// Every boundary between the two forms: short mantissas at every exponent near 0.
     #[test]
     fn one_pass_writes_the_two_pass_bytes_at_the_form_boundaries() {
+        // A tie between two shortest candidates (…061.2 and …061.3): the standard library
+        // rounds it up.
+        let tie = f64::from_bits(14_059_200_038_474_303_765); // −1992300269589061.25
+        assert!(tie_possible(tie) && !tie_possible(1.0 / 3.0) && !tie_possible(12345.0));
+        let mut a = String::new();
+        push_f64(&mut a, tie);
+        assert_eq!(a, "-1992300269589061.3");
         for m in [1.0, 2.5, 12.0, 123.0, 1234.0, 12345.0, 123456.0, 1.5, 0.75] {
             for e in -12..=12 {
                 for v in [m * 10f64.powi(e), -m * 10f64.powi(e)] {
