@@ -287,9 +287,11 @@ fn push_element(s: &mut Text, e: &IgaElementRef<'_>) {
 
 /// Appends the shorter of the plain (`{}`) and the scientific (`{:e}`) shortest round-trip
 /// form of `v`; the plain one when it has at most 6 characters or is not longer. Both forms
-/// have the same shortest digits, so `v` is formatted once (by `zmij`, a Schubfach
-/// formatter: the same shortest digits as the standard library's, several times faster) and
-/// the form is laid out from its digits and exponent (the same bytes `{}` or `{:e}` write).
+/// have the same shortest digits, so `v` is formatted once and the form is laid out from its
+/// digits and exponent (the same bytes `{}` or `{:e}` write). The digits come from `zmij` (a
+/// Schubfach formatter: the standard library's shortest digits, faster), or from the
+/// standard library's `{:e}` where an exact tie between two shortest candidates is possible
+/// ([`tie_possible`]: zmij rounds such a tie to even, the standard library up).
 fn push_f64(s: &mut Text, v: f64) {
     if v == 0.0 {
         s.push_str(if v.is_sign_negative() { "-0" } else { "0" });
