@@ -73,10 +73,7 @@ impl Engine {
     /// what a host does beside the stages, such as writing the outputs, keeps to the threads
     /// the stages have.
     pub fn install<R: Send>(&self, f: impl FnOnce() -> R + Send) -> R {
-        match &self.pool {
-            Some(pool) => pool.install(f),
-            None => f(),
-        }
+        in_pool(self.pool.as_deref(), f)
     }
 
     /// Installs a progress receiver (the CLI's progress bars); the default ignores progress.
@@ -268,10 +265,7 @@ impl Engine {
             let _span = tracing::info_span!("stage", name = desc.id.name()).entered();
             ((desc.run)(ctx), crate::par::current_threads())
         };
-        let (result, threads) = match &self.pool {
-            Some(pool) => pool.install(|| body(&mut ctx)),
-            None => body(&mut ctx),
-        };
+        let (result, threads) = in_pool(self.pool.as_deref(), || body(&mut ctx));
         let wall = start.elapsed();
         progress.stage_finished(desc.id);
         let report = result.map_err(|source| Error::Stage {
@@ -289,5 +283,14 @@ impl Engine {
         self.diagnostics
             .splice(at..at, report.diagnostics.into_iter().map(|d| (desc.id, d)));
         Ok(())
+    }
+}
+
+/// Runs `f` inside `pool`, or on the caller's current pool without one: the stages and
+/// [`Engine::install`] alike.
+fn in_pool<R: Send>(pool: Option<&rayon::ThreadPool>, f: impl FnOnce() -> R + Send) -> R {
+    match pool {
+        Some(pool) => pool.install(f),
+        None => f(),
     }
 }
