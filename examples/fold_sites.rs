@@ -7,7 +7,9 @@
 //! Jacobian on a dense (GRID+1)³ lattice of its parameter box (default GRID 40, points 1e-4
 //! inside the faces) with where it is, the fraction of lattice points that are negative, the
 //! certificate's first witness point and the smallest Bernstein coefficient of det J's
-//! numerator.
+//! numerator; then its active functions: how many, how many the optimisation may move
+//! (interior nodes), how many are boundary copies still moved by the boundary fitting, and
+//! which of its faces are boundary faces (all weights zero there).
 
 use anyhow::Context;
 use glam::DVec3;
@@ -15,7 +17,7 @@ use tsolid::bezier::jacobian::{
     cancelled_or_as_is, classify, det_numerator, scaled_jacobian, witnesses,
 };
 use tsolid::bezier::CertificateClass;
-use tsolid::components::{BezierCell, BezierGeometry};
+use tsolid::components::{BezierCell, BezierGeometry, BezierOperator};
 use tsolid::Engine;
 
 fn main() -> anyhow::Result<()> {
@@ -23,16 +25,39 @@ fn main() -> anyhow::Result<()> {
     let path = args.next().context("usage: fold_sites STATE_FILE [GRID]")?;
     let grid: usize = args.next().map_or(Ok(40), |g| g.parse())?;
     let engine = Engine::load_state(std::fs::File::open(&path).context(path)?)?;
-    let mut cells: Vec<(u32, u32, bool, BezierGeometry)> = engine
+    let mut cells: Vec<(u32, u32, bool, BezierGeometry, Vec<u32>)> = engine
         .world()
-        .query::<(&BezierCell, &BezierGeometry)>()
+        .query::<(&BezierCell, &BezierGeometry, &BezierOperator)>()
         .iter()
-        .map(|(c, g)| (c.order, c.element, c.reconciled, g.clone()))
+        .map(|(c, g, o)| {
+            (
+                c.order,
+                c.element,
+                c.reconciled,
+                g.clone(),
+                o.functions.clone(),
+            )
+        })
         .collect();
+    let res = engine.resources();
+    let model = res.tspline.as_ref().context("no T-spline in the state")?;
+    let qm = res
+        .quality_mesh
+        .as_ref()
+        .context("no quality mesh in the state")?;
+    let fit = res
+        .spline_fit
+        .as_ref()
+        .context("no spline fit in the state")?;
+    let tmesh = model
+        .control_points(engine.world(), qm)
+        .context("a control point is missing")?;
+    let free = tsolid::systems::extract_bezier::movable_functions(model, qm);
+    let movable = |f: u32| free[f as usize];
     cells.sort_by_key(|c| c.0);
     let depth = engine.config().jacobians.certificate_depth;
     let inset = DVec3::splat(1e-4);
-    for (order, element, zone, g) in &cells {
+    for (order, element, zone, g, functions) in &cells {
         let b = g.to_rational();
         let (gauss, class) = classify(&b, depth);
         if class == CertificateClass::CertifiedPositive {
@@ -55,13 +80,21 @@ fn main() -> anyhow::Result<()> {
             }
         }
         let witness = witnesses(&b, depth, 1).first().copied();
+        let free = functions.iter().filter(|&&f| movable(f)).count();
+        let fitted = functions
+            .iter()
+            .filter(|&&f| !movable(f) && fit.control[f as usize] != tmesh[f as usize])
+            .count();
+        let (_, faces) = b.cancelled_homogeneous();
         println!(
             "bezier {order} element {element} zone {zone} gauss {gauss:.4} {class:?} \
-             dense min {:.4} at {:.3} negative {:.5} witness {witness:?} min coefficient {:.3e}",
+             dense min {:.4} at {:.3} negative {:.5} witness {witness:?} min coefficient {:.3e} \
+             functions {} free {free} fitted {fitted} boundary faces {faces:?}",
             worst.0,
             worst.1,
             negative as f64 / ((grid + 1).pow(3)) as f64,
-            det_numerator(&bc).min_coeff()
+            det_numerator(&bc).min_coeff(),
+            functions.len()
         );
     }
     Ok(())

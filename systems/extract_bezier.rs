@@ -26,7 +26,9 @@
 //! fit at a point's first retreat, all of it at its second, at most
 //! [`crate::bezier::fit_boundary::MAX_RETREATS`] retreats. Then the optimisation runs again
 //! from there (only the elements whose points moved are re-sampled), at most [`MAX_PASSES`]
-//! passes in all. A re-run replaces the previous Bézier entities.
+//! passes in all. A re-run replaces the previous Bézier entities. The stage does not run the
+//! certificate repair ([`repair`], [`crate::bezier::repair`]); embedders and
+//! `examples/spline_passes.rs` can run it on the result.
 //!
 //! Cost: O(Bézier elements · IEN · 64), parallel per element, plus one certificate of every
 //! element per pass after the first. Progress: ticks per zone element
@@ -36,12 +38,13 @@ use glam::DVec3;
 use hecs::Entity;
 
 use crate::access::Data;
-use crate::bezier::fit_boundary::{fit_boundary, TargetMesh, MAX_RETREATS};
+use crate::bezier::fit_boundary::{fit_boundary, BoundaryFitReport, TargetMesh, MAX_RETREATS};
 use crate::bezier::jacobian::witnesses;
 use crate::bezier::optimize::{
     moved_points, optimize_control_points, ControlNet, FitConfig, FitReport, SampleData,
     SplineCell, MAX_WITNESSES,
 };
+use crate::bezier::repair::{repair_certificates, RepairOutcome};
 use crate::bezier::RationalBezier;
 use crate::components::{BezierCell, BezierGeometry, BezierOperator};
 use crate::config::Config;
@@ -50,8 +53,8 @@ use crate::par;
 use crate::quality::NodeMotion;
 use crate::resources::{QualityMesh, SplineFit, TSplineModel};
 use crate::stage::{Ctx, StageDesc, StageId, StageKind, StageReport};
+use crate::tspline::extract_with_progress;
 use crate::tspline::TSplineError;
-use crate::tspline::{extract_with_progress, BezierElement};
 
 /// Optimisation passes at most: the first, then one after each round of witnesses and
 /// retreats.
@@ -131,15 +134,7 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
     )?;
     let tmesh_control = control.clone();
     let mut control = control;
-    let movable: Vec<bool> = model
-        .control_index
-        .iter()
-        .map(|&i| {
-            qm.charts
-                .get(i as usize)
-                .is_some_and(|c| c.motion == NodeMotion::Free)
-        })
-        .collect();
+    let movable = movable_functions(model, qm);
     let cells: Vec<SplineCell<'_>> = crate::bezier::optimize::cells(&extraction.elements);
     let mesh = &ctx.res.input_mesh;
     let diagonal = mesh.diagonal();
@@ -156,85 +151,26 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
         },
         &ctx.config.spline.boundary_fit(),
     );
-    let fit = ctx.config.spline.fit();
     let mut boundary = boundary;
     let mut samples = SampleData::new(&cells, &weights, &control);
-    // Per control point: how many retreats moved it.
-    let mut steps = vec![0u8; control.len()];
-    let depth = ctx.config.jacobians.certificate_depth;
-    let mut passes = 0u32;
-    let mut report;
-    loop {
-        report = optimize(
-            qm,
-            model,
-            &cells,
-            &movable,
-            &mut control,
-            &weights,
-            ctx.config.spline.optimize_net_floor,
-            diagonal,
-            &fit,
-            &mut samples,
-        );
-        passes += 1;
-        if passes >= MAX_PASSES {
-            break;
-        }
-        let failing = failing_elements(&extraction.elements, &weights, &control, depth);
-        if failing.is_empty() {
-            break;
-        }
-        // The certificate's failure points become samples of their elements, so the next
-        // pass sees the folds between the standard samples. An element negative at a sample,
-        // or failing again at new points after a pass with witnesses, puts the fitted points
-        // it has back towards where the paper has them (on the surface).
-        let mut retreating: Vec<usize> = Vec::new();
-        let mut witnessed = 0usize;
-        for (e, points) in &failing {
-            let e = *e;
-            let negative = samples.worst()[e] < 0.0 || samples.worst()[e].is_nan();
-            let had = !samples.witnesses(e).is_empty();
-            if samples.add_witnesses(&cells, &weights, &control, e, points) {
-                witnessed += 1;
-            }
-            if negative || had {
-                retreating.push(e);
-            }
-        }
-        let mut reverted = 0u64;
-        if boundary.retreats < MAX_RETREATS && boundary.fitted_points > 0 {
-            // A fitted point goes half of its fit back at its first retreat and all the way
-            // at its second (the fit is kept where half of it suffices).
-            let before = control.clone();
-            for &e in &retreating {
-                for &f in cells[e].functions {
-                    let f = f as usize;
-                    if movable[f] || control[f] == tmesh_control[f] || control[f] != before[f] {
-                        continue;
-                    }
-                    steps[f] += 1;
-                    control[f] = if steps[f] >= 2 {
-                        tmesh_control[f]
-                    } else {
-                        tmesh_control[f] + 0.5 * (control[f] - tmesh_control[f])
-                    };
-                    reverted += 1;
-                }
-            }
-            if reverted > 0 {
-                boundary.retreats += 1;
-                boundary.reverted_points += reverted;
-                // Only the elements the retreated points enter have new samples.
-                samples.refresh_changed(&cells, &weights, &control, &before);
-            }
-        }
-        // Witnesses alone change nothing without an optimisation to use them.
-        let optimising = fit.max_sweeps > 0 || fit.untangle.max_rounds > 0;
-        if reverted == 0 && (witnessed == 0 || !optimising) {
-            break;
-        }
-    }
+    let problem = PassProblem {
+        qm,
+        model,
+        cells: &cells,
+        movable: &movable,
+        weights: &weights,
+        tmesh_control: &tmesh_control,
+        diagonal,
+        config: ctx.config,
+        max_passes: MAX_PASSES,
+    };
+    let (mut report, passes) = optimize_passes(
+        &problem,
+        &mut control,
+        &mut boundary,
+        &mut samples,
+        |_, _| {},
+    );
     // Over all passes: which control points differ from the T-mesh nodes.
     boundary.fitted_points = moved_points(&control, &tmesh_control, |f| !movable[f]).0;
     report.moved_nodes = moved_points(&control, &tmesh_control, |f| movable[f]).0;
@@ -243,7 +179,9 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
     drop(cells);
     if report.moved_nodes > 0 || boundary.fitted_points > 0 {
         // The rational Bézier form of the moved control points (the operators are unchanged).
-        let geometries = par::map(&extraction.elements, |b| geometry(b, &weights, &control));
+        let geometries = par::map(&extraction.elements, |b| {
+            geometry(&b.functions, &b.operator, &weights, &control)
+        });
         for (i, (b, g)) in extraction.elements.iter_mut().zip(geometries).enumerate() {
             b.bezier = g.map_err(|source| TSplineError::Bezier {
                 bezier: i,
@@ -283,29 +221,185 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
     })
 }
 
-/// The rational Bézier form of element `b` at `control` (its operator is unchanged).
+/// Per T-spline function: whether the optimisation may move its control point (its T-mesh
+/// node is free: the interior nodes; boundary copies and fixed nodes are not).
+pub fn movable_functions(model: &TSplineModel, qm: &QualityMesh) -> Vec<bool> {
+    model
+        .control_index
+        .iter()
+        .map(|&i| {
+            qm.charts
+                .get(i as usize)
+                .is_some_and(|c| c.motion == NodeMotion::Free)
+        })
+        .collect()
+}
+
+/// What the optimisation passes work on (see [`optimize_passes`]).
+pub struct PassProblem<'a> {
+    /// The optimised T-mesh (its control net guards the moves).
+    pub qm: &'a QualityMesh,
+    /// The T-spline (control-point index of the net).
+    pub model: &'a TSplineModel,
+    /// The Bézier elements.
+    pub cells: &'a [SplineCell<'a>],
+    /// Per function: whether the optimisation may move it (the free interior nodes).
+    pub movable: &'a [bool],
+    /// Per function: its weight.
+    pub weights: &'a [f64],
+    /// Per function: the T-mesh node position (where a retreat puts a fitted point back).
+    pub tmesh_control: &'a [DVec3],
+    /// Bounding-box diagonal of the input.
+    pub diagonal: f64,
+    /// `spline` and `jacobians.certificate_depth` are read.
+    pub config: &'a Config,
+    /// Passes at most ([`MAX_PASSES`] in the stage).
+    pub max_passes: u32,
+}
+
+/// The optimisation passes of the stage (module docs): optimise, certify every element,
+/// add the failure points as witnesses, retreat fitted points, and again, at most
+/// `max_passes` passes. `on_pass(pass, failing)` is told the number of elements the
+/// certificate does not prove positive after each pass it checks. Returns the last pass's
+/// report and the number of passes.
+pub fn optimize_passes(
+    p: &PassProblem<'_>,
+    control: &mut [DVec3],
+    boundary: &mut BoundaryFitReport,
+    samples: &mut SampleData,
+    mut on_pass: impl FnMut(u32, usize),
+) -> (FitReport, u32) {
+    let (cells, movable, weights, tmesh_control) = (p.cells, p.movable, p.weights, p.tmesh_control);
+    let fit = p.config.spline.fit();
+    // Per control point: how many retreats moved it.
+    let mut steps = vec![0u8; control.len()];
+    let depth = p.config.jacobians.certificate_depth;
+    let mut passes = 0u32;
+    let mut report;
+    loop {
+        report = optimize(
+            p.qm,
+            p.model,
+            cells,
+            movable,
+            control,
+            weights,
+            p.config.spline.optimize_net_floor,
+            p.diagonal,
+            &fit,
+            samples,
+        );
+        passes += 1;
+        if passes >= p.max_passes {
+            break;
+        }
+        let failing = failing_elements(cells, weights, control, depth);
+        on_pass(passes, failing.len());
+        if failing.is_empty() {
+            break;
+        }
+        // The certificate's failure points become samples of their elements, so the next
+        // pass sees the folds between the standard samples. An element negative at a sample,
+        // or failing again at new points after a pass with witnesses, puts the fitted points
+        // it has back towards where the paper has them (on the surface).
+        let mut retreating: Vec<usize> = Vec::new();
+        let mut witnessed = 0usize;
+        for (e, points) in &failing {
+            let e = *e;
+            let negative = samples.worst()[e] < 0.0 || samples.worst()[e].is_nan();
+            let had = !samples.witnesses(e).is_empty();
+            if samples.add_witnesses(cells, weights, control, e, points) {
+                witnessed += 1;
+            }
+            if negative || had {
+                retreating.push(e);
+            }
+        }
+        let mut reverted = 0u64;
+        if boundary.retreats < MAX_RETREATS && boundary.fitted_points > 0 {
+            // A fitted point goes half of its fit back at its first retreat and all the way
+            // at its second (the fit is kept where half of it suffices).
+            let before = control.to_vec();
+            for &e in &retreating {
+                for &f in cells[e].functions {
+                    let f = f as usize;
+                    if movable[f] || control[f] == tmesh_control[f] || control[f] != before[f] {
+                        continue;
+                    }
+                    steps[f] += 1;
+                    control[f] = if steps[f] >= 2 {
+                        tmesh_control[f]
+                    } else {
+                        tmesh_control[f] + 0.5 * (control[f] - tmesh_control[f])
+                    };
+                    reverted += 1;
+                }
+            }
+            if reverted > 0 {
+                boundary.retreats += 1;
+                boundary.reverted_points += reverted;
+                // Only the elements the retreated points enter have new samples.
+                samples.refresh_changed(cells, weights, control, &before);
+            }
+        }
+        // Witnesses alone change nothing without an optimisation to use them.
+        let optimising = fit.max_sweeps > 0 || fit.untangle.max_rounds > 0;
+        if reverted == 0 && (witnessed == 0 || !optimising) {
+            break;
+        }
+    }
+    (report, passes)
+}
+
+/// Rounds of the certificate repair at most ([`crate::bezier::repair`]).
+pub const REPAIR_ROUNDS: u32 = 20;
+
+/// The certificate repair ([`crate::bezier::repair`]) of the elements the passes leave
+/// without a certificate: the movable control points of each move by the LP on the
+/// certificate's own coefficients, without taking a certificate from any other element.
+pub fn repair(p: &PassProblem<'_>, control: &mut [DVec3]) -> RepairOutcome {
+    let net = ControlNet {
+        topology: &p.qm.topology,
+        net_index: &p.model.control_index,
+        floor: p.config.spline.optimize_net_floor,
+    };
+    let step = net.shortest_edges(control);
+    repair_certificates(
+        p.cells,
+        p.weights,
+        control,
+        p.movable,
+        &step,
+        p.config.spline.fit().trust_box,
+        p.config.jacobians.certificate_depth,
+        REPAIR_ROUNDS,
+    )
+}
+
+/// The rational Bézier form of the element with rows `operator` of `functions` at `control` (its operator is unchanged).
 fn geometry(
-    b: &BezierElement,
+    functions: &[u32],
+    operator: &[f64],
     weights: &[f64],
     control: &[DVec3],
 ) -> Result<RationalBezier, crate::bezier::BezierError> {
-    let rows: Vec<DVec3> = b.functions.iter().map(|&f| control[f as usize]).collect();
-    let w: Vec<f64> = b.functions.iter().map(|&f| weights[f as usize]).collect();
-    RationalBezier::from_extraction(&b.operator, &w, &rows)
+    let rows: Vec<DVec3> = functions.iter().map(|&f| control[f as usize]).collect();
+    let w: Vec<f64> = functions.iter().map(|&f| weights[f as usize]).collect();
+    RationalBezier::from_extraction(operator, &w, &rows)
 }
 
 /// The elements the certificate of `certify_jacobians` (at `depth`) does not prove positive,
 /// each with its failure points ([`witnesses`], lowest first; empty when its rational form
 /// cannot be built). Every element is certified: the folds the samples miss are in
 /// elements whose samples are good.
-fn failing_elements(
-    elements: &[BezierElement],
+pub fn failing_elements(
+    cells: &[SplineCell<'_>],
     weights: &[f64],
     control: &[DVec3],
     depth: u32,
 ) -> Vec<(usize, Vec<DVec3>)> {
-    let found = par::map(elements, |b| {
-        geometry(b, weights, control).map_or(Some(Vec::new()), |element| {
+    let found = par::map(cells, |c| {
+        geometry(c.functions, c.operator, weights, control).map_or(Some(Vec::new()), |element| {
             let w = witnesses(&element, depth, MAX_WITNESSES);
             (!w.is_empty()).then_some(w)
         })

@@ -11,6 +11,7 @@ pub mod fidelity;
 pub mod fit_boundary;
 pub mod jacobian;
 pub mod optimize;
+pub mod repair;
 pub mod untangle;
 pub mod vtk;
 pub mod vtk_order;

@@ -1,0 +1,126 @@
+//! More optimisation passes on a saved spline (diagnostics of `extract_bezier`).
+//!
+//! `cargo run --release --example spline_passes -- STATE_FILE [PASSES]`: loads a state
+//! saved after `extract_bezier` (`tsolid build --save-state`), starts from its optimised
+//! control points with fresh samples, witnesses and retreat budget, runs up to PASSES
+//! (default 6) passes of [`tsolid::systems::extract_bezier::optimize_passes`] and prints,
+//! after each, the elements the certificate does not prove positive and the time.
+
+use std::time::Instant;
+
+use anyhow::Context;
+use tsolid::bezier::optimize::{SampleData, SplineCell};
+use tsolid::components::{BezierCell, BezierOperator};
+use tsolid::systems::extract_bezier::{
+    failing_elements, movable_functions, optimize_passes, repair, PassProblem,
+};
+use tsolid::Engine;
+
+fn main() -> anyhow::Result<()> {
+    let mut args = std::env::args().skip(1);
+    let path = args
+        .next()
+        .context("usage: spline_passes STATE_FILE [PASSES]")?;
+    let passes: u32 = args.next().map_or(Ok(6), |g| g.parse())?;
+    let all_movable = args.next().is_some_and(|a| a == "all");
+    let engine = Engine::load_state(std::fs::File::open(&path).context(path)?)?;
+    let mut ops: Vec<(u32, BezierOperator)> = engine
+        .world()
+        .query::<(&BezierCell, &BezierOperator)>()
+        .iter()
+        .map(|(c, o)| (c.order, o.clone()))
+        .collect();
+    ops.sort_by_key(|o| o.0);
+    let cells: Vec<SplineCell<'_>> = ops
+        .iter()
+        .map(|(_, o)| SplineCell {
+            functions: &o.functions,
+            operator: &o.operator,
+        })
+        .collect();
+    let res = engine.resources();
+    let model = res.tspline.as_ref().context("no T-spline in the state")?;
+    let qm = res.quality_mesh.as_ref().context("no quality mesh")?;
+    let fit = res.spline_fit.as_ref().context("no spline fit")?;
+    let tmesh = model
+        .control_points(engine.world(), qm)
+        .context("a control point is missing")?;
+    let movable = movable_functions(model, qm);
+    let movable = if all_movable {
+        vec![true; movable.len()]
+    } else {
+        movable
+    };
+    let weights = vec![1.0; tmesh.len()];
+    let config = engine.config().clone();
+    let depth = config.jacobians.certificate_depth;
+    let mut control = fit.control.clone();
+    let t = Instant::now();
+    let failing = failing_elements(&cells, &weights, &control, depth);
+    println!(
+        "start: {} of {} elements not certified ({:.1} s)",
+        failing.len(),
+        cells.len(),
+        t.elapsed().as_secs_f64()
+    );
+    let mut boundary = fit.boundary;
+    boundary.retreats = 0;
+    let mut samples = SampleData::new(&cells, &weights, &control);
+    let problem = PassProblem {
+        qm,
+        model,
+        cells: &cells,
+        movable: &movable,
+        weights: &weights,
+        tmesh_control: &tmesh,
+        diagonal: res.input_mesh.diagonal(),
+        config: &config,
+        max_passes: passes,
+    };
+    if passes == 0 {
+        let t = Instant::now();
+        let r = repair(&problem, &mut control);
+        let failing = failing_elements(&cells, &weights, &control, depth);
+        println!(
+            "repair: {r:?}; {} not certified ({:.1} s)",
+            failing.len(),
+            t.elapsed().as_secs_f64()
+        );
+        for (e, _) in &failing {
+            let b = tsolid::bezier::RationalBezier::from_extraction(
+                cells[*e].operator,
+                &vec![1.0; cells[*e].functions.len()],
+                &cells[*e]
+                    .functions
+                    .iter()
+                    .map(|&f| control[f as usize])
+                    .collect::<Vec<_>>(),
+            )?;
+            let (gauss, class) = tsolid::bezier::jacobian::classify(&b, depth);
+            println!("  element {e}: gauss {gauss:.4} {class:?}");
+        }
+        return Ok(());
+    }
+    let t = Instant::now();
+    let (report, n) = optimize_passes(
+        &problem,
+        &mut control,
+        &mut boundary,
+        &mut samples,
+        |pass, failing| {
+            println!(
+                "pass {pass}: {failing} not certified ({:.1} s)",
+                t.elapsed().as_secs_f64()
+            )
+        },
+    );
+    let failing = failing_elements(&cells, &weights, &control, depth);
+    println!(
+        "after {n} passes: {} not certified ({:.1} s); last pass {report:?}; retreats {} reverted {}",
+        failing.len(),
+        t.elapsed().as_secs_f64(),
+        boundary.retreats,
+        boundary.reverted_points
+    );
+    Ok(())
+}
