@@ -1,10 +1,14 @@
-//! More optimisation passes on a saved spline (diagnostics of `extract_bezier`).
+//! More optimisation passes, or the certificate repair, on a saved spline (diagnostics of
+//! `extract_bezier`).
 //!
-//! `cargo run --release --example spline_passes -- STATE_FILE [PASSES]`: loads a state
-//! saved after `extract_bezier` (`tsolid build --save-state`), starts from its optimised
-//! control points with fresh samples, witnesses and retreat budget, runs up to PASSES
-//! (default 6) passes of [`tsolid::systems::extract_bezier::optimize_passes`] and prints,
-//! after each, the elements the certificate does not prove positive and the time.
+//! `cargo run --release --example spline_passes -- STATE_FILE [PASSES] [all]`: loads a state
+//! saved after `extract_bezier` (`tsolid build --save-state`) and starts from its optimised
+//! control points. PASSES > 0 (default 6): fresh samples, witnesses and retreat budget, up to
+//! PASSES passes of [`tsolid::systems::extract_bezier::optimize_passes`], printing after each
+//! the elements the certificate does not prove positive and the time. PASSES = 0: the
+//! certificate repair ([`tsolid::systems::extract_bezier::repair`]) instead, then each element
+//! still failing with its Gauss worst and class. `all`: every control point may move (the
+//! stage moves the interior ones only).
 
 use std::time::Instant;
 
@@ -20,7 +24,7 @@ fn main() -> anyhow::Result<()> {
     let mut args = std::env::args().skip(1);
     let path = args
         .next()
-        .context("usage: spline_passes STATE_FILE [PASSES]")?;
+        .context("usage: spline_passes STATE_FILE [PASSES] [all]")?;
     let passes: u32 = args.next().map_or(Ok(6), |g| g.parse())?;
     let all_movable = args.next().is_some_and(|a| a == "all");
     let engine = Engine::load_state(std::fs::File::open(&path).context(path)?)?;
@@ -55,17 +59,6 @@ fn main() -> anyhow::Result<()> {
     let config = engine.config().clone();
     let depth = config.jacobians.certificate_depth;
     let mut control = fit.control.clone();
-    let t = Instant::now();
-    let failing = failing_elements(&cells, &weights, &control, depth);
-    println!(
-        "start: {} of {} elements not certified ({:.1} s)",
-        failing.len(),
-        cells.len(),
-        t.elapsed().as_secs_f64()
-    );
-    let mut boundary = fit.boundary;
-    boundary.retreats = 0;
-    let mut samples = SampleData::new(&cells, &weights, &control);
     let problem = PassProblem {
         qm,
         model,
@@ -82,25 +75,29 @@ fn main() -> anyhow::Result<()> {
         let r = repair(&problem, &mut control);
         let failing = failing_elements(&cells, &weights, &control, depth);
         println!(
-            "repair: {r:?}; {} not certified ({:.1} s)",
+            "repair of {} elements: {r:?}; {} not certified ({:.1} s)",
+            cells.len(),
             failing.len(),
             t.elapsed().as_secs_f64()
         );
         for (e, _) in &failing {
-            let b = tsolid::bezier::RationalBezier::from_extraction(
-                cells[*e].operator,
-                &vec![1.0; cells[*e].functions.len()],
-                &cells[*e]
-                    .functions
-                    .iter()
-                    .map(|&f| control[f as usize])
-                    .collect::<Vec<_>>(),
-            )?;
+            let b = cells[*e].rational(&weights, &control, None)?;
             let (gauss, class) = tsolid::bezier::jacobian::classify(&b, depth);
             println!("  element {e}: gauss {gauss:.4} {class:?}");
         }
         return Ok(());
     }
+    let t = Instant::now();
+    let failing = failing_elements(&cells, &weights, &control, depth);
+    println!(
+        "start: {} of {} elements not certified ({:.1} s)",
+        failing.len(),
+        cells.len(),
+        t.elapsed().as_secs_f64()
+    );
+    let mut boundary = fit.boundary;
+    boundary.retreats = 0;
+    let mut samples = SampleData::new(&cells, &weights, &control);
     let t = Instant::now();
     let (report, n) = optimize_passes(
         &problem,

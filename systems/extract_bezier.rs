@@ -45,7 +45,6 @@ use crate::bezier::optimize::{
     SplineCell, MAX_WITNESSES,
 };
 use crate::bezier::repair::{repair_certificates, RepairOutcome};
-use crate::bezier::RationalBezier;
 use crate::components::{BezierCell, BezierGeometry, BezierOperator};
 use crate::config::Config;
 use crate::error::StageError;
@@ -180,7 +179,7 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
     if report.moved_nodes > 0 || boundary.fitted_points > 0 {
         // The rational Bézier form of the moved control points (the operators are unchanged).
         let geometries = par::map(&extraction.elements, |b| {
-            geometry(&b.functions, &b.operator, &weights, &control)
+            SplineCell::of(b).rational(&weights, &control, None)
         });
         for (i, (b, g)) in extraction.elements.iter_mut().zip(geometries).enumerate() {
             b.bezier = g.map_err(|source| TSplineError::Bezier {
@@ -257,6 +256,17 @@ pub struct PassProblem<'a> {
     pub max_passes: u32,
 }
 
+impl PassProblem<'_> {
+    /// The control net the moves are guarded by (floor `spline.optimize_net_floor`).
+    fn net(&self) -> ControlNet<'_> {
+        ControlNet {
+            topology: &self.qm.topology,
+            net_index: &self.model.control_index,
+            floor: self.config.spline.optimize_net_floor,
+        }
+    }
+}
+
 /// The optimisation passes of the stage (module docs): optimise, certify every element,
 /// add the failure points as witnesses, retreat fitted points, and again, at most
 /// `max_passes` passes. `on_pass(pass, failing)` is told the number of elements the
@@ -271,24 +281,15 @@ pub fn optimize_passes(
 ) -> (FitReport, u32) {
     let (cells, movable, weights, tmesh_control) = (p.cells, p.movable, p.weights, p.tmesh_control);
     let fit = p.config.spline.fit();
+    // Witnesses alone change nothing without an optimisation to use them.
+    let optimising = fit.max_sweeps > 0 || fit.untangle.max_rounds > 0;
     // Per control point: how many retreats moved it.
     let mut steps = vec![0u8; control.len()];
     let depth = p.config.jacobians.certificate_depth;
     let mut passes = 0u32;
     let mut report;
     loop {
-        report = optimize(
-            p.qm,
-            p.model,
-            cells,
-            movable,
-            control,
-            weights,
-            p.config.spline.optimize_net_floor,
-            p.diagonal,
-            &fit,
-            samples,
-        );
+        report = optimize(p, control, &fit, samples);
         passes += 1;
         if passes >= p.max_passes {
             break;
@@ -342,8 +343,6 @@ pub fn optimize_passes(
                 samples.refresh_changed(cells, weights, control, &before);
             }
         }
-        // Witnesses alone change nothing without an optimisation to use them.
-        let optimising = fit.max_sweeps > 0 || fit.untangle.max_rounds > 0;
         if reverted == 0 && (witnessed == 0 || !optimising) {
             break;
         }
@@ -358,12 +357,7 @@ pub const REPAIR_ROUNDS: u32 = 20;
 /// without a certificate: the movable control points of each move by the LP on the
 /// certificate's own coefficients, without taking a certificate from any other element.
 pub fn repair(p: &PassProblem<'_>, control: &mut [DVec3]) -> RepairOutcome {
-    let net = ControlNet {
-        topology: &p.qm.topology,
-        net_index: &p.model.control_index,
-        floor: p.config.spline.optimize_net_floor,
-    };
-    let step = net.shortest_edges(control);
+    let step = p.net().shortest_edges(control);
     repair_certificates(
         p.cells,
         p.weights,
@@ -374,18 +368,6 @@ pub fn repair(p: &PassProblem<'_>, control: &mut [DVec3]) -> RepairOutcome {
         p.config.jacobians.certificate_depth,
         REPAIR_ROUNDS,
     )
-}
-
-/// The rational Bézier form of the element with rows `operator` of `functions` at `control` (its operator is unchanged).
-fn geometry(
-    functions: &[u32],
-    operator: &[f64],
-    weights: &[f64],
-    control: &[DVec3],
-) -> Result<RationalBezier, crate::bezier::BezierError> {
-    let rows: Vec<DVec3> = functions.iter().map(|&f| control[f as usize]).collect();
-    let w: Vec<f64> = functions.iter().map(|&f| weights[f as usize]).collect();
-    RationalBezier::from_extraction(operator, &w, &rows)
 }
 
 /// The elements the certificate of `certify_jacobians` (at `depth`) does not prove positive,
@@ -399,10 +381,11 @@ pub fn failing_elements(
     depth: u32,
 ) -> Vec<(usize, Vec<DVec3>)> {
     let found = par::map(cells, |c| {
-        geometry(c.functions, c.operator, weights, control).map_or(Some(Vec::new()), |element| {
-            let w = witnesses(&element, depth, MAX_WITNESSES);
-            (!w.is_empty()).then_some(w)
-        })
+        c.rational(weights, control, None)
+            .map_or(Some(Vec::new()), |element| {
+                let w = witnesses(&element, depth, MAX_WITNESSES);
+                (!w.is_empty()).then_some(w)
+            })
     });
     found
         .into_iter()
@@ -412,36 +395,25 @@ pub fn failing_elements(
 }
 
 /// The control-point optimisation ([`crate::bezier::optimize`]) over the extracted elements:
-/// the free (interior) T-mesh nodes (`movable`) move, the boundary copies stay; each trust
+/// the free (interior) T-mesh nodes (`p.movable`) move, the boundary copies stay; each trust
 /// box is relative to the node's shortest control-net edge; the guard keeps every
-/// control-net corner at or above the smaller of its value and `net_floor`.
-#[allow(clippy::too_many_arguments)]
+/// control-net corner at or above the smaller of its value and `spline.optimize_net_floor`.
 fn optimize(
-    qm: &QualityMesh,
-    model: &TSplineModel,
-    cells: &[SplineCell<'_>],
-    movable: &[bool],
+    p: &PassProblem<'_>,
     control: &mut [DVec3],
-    weights: &[f64],
-    net_floor: f64,
-    diagonal: f64,
     fit: &FitConfig,
     samples: &mut SampleData,
 ) -> FitReport {
-    let net = ControlNet {
-        topology: &qm.topology,
-        net_index: &model.control_index,
-        floor: net_floor,
-    };
+    let net = p.net();
     let step = net.shortest_edges(control);
     optimize_control_points(
-        cells,
-        weights,
+        p.cells,
+        p.weights,
         control,
-        movable,
+        p.movable,
         &step,
         Some(net),
-        diagonal,
+        p.diagonal,
         fit,
         samples,
     )

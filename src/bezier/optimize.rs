@@ -71,15 +71,43 @@ pub struct SplineCell<'a> {
     pub operator: &'a [f64],
 }
 
-/// The optimiser's view of extracted Bézier elements.
-pub fn cells(elements: &[crate::tspline::BezierElement]) -> Vec<SplineCell<'_>> {
-    elements
-        .iter()
-        .map(|b| SplineCell {
+impl<'a> SplineCell<'a> {
+    /// The optimiser's view of one extracted Bézier element.
+    pub fn of(b: &'a crate::tspline::BezierElement) -> Self {
+        SplineCell {
             functions: &b.functions,
             operator: &b.operator,
-        })
-        .collect()
+        }
+    }
+
+    /// The rational Bézier form at the control points `control` (per function), except that
+    /// function `moved.0`, if given, sits at `control[moved.0] + moved.1`.
+    pub fn rational(
+        &self,
+        weights: &[f64],
+        control: &[DVec3],
+        moved: Option<(u32, DVec3)>,
+    ) -> Result<super::RationalBezier, super::BezierError> {
+        let rows: Vec<DVec3> = self
+            .functions
+            .iter()
+            .map(|&f| match moved {
+                Some((a, d)) if a == f => control[f as usize] + d,
+                _ => control[f as usize],
+            })
+            .collect();
+        let w: Vec<f64> = self
+            .functions
+            .iter()
+            .map(|&f| weights[f as usize])
+            .collect();
+        super::RationalBezier::from_extraction(self.operator, &w, &rows)
+    }
+}
+
+/// The optimiser's view of extracted Bézier elements.
+pub fn cells(elements: &[crate::tspline::BezierElement]) -> Vec<SplineCell<'_>> {
+    elements.iter().map(SplineCell::of).collect()
 }
 
 /// Incidence of `cells`: per function (`n_functions` of them), its (element, row) pairs in

@@ -35,7 +35,6 @@ use glam::DVec3;
 
 use super::jacobian::{cancelled_or_as_is, certify_numerator, det_numerator};
 use super::optimize::SplineCell;
-use super::RationalBezier;
 use crate::math::bernstein::Tensor;
 use crate::math::lp::{max_min_ratio, RatioConstraint};
 use crate::par;
@@ -46,7 +45,7 @@ pub const MIN_GAIN: f64 = 1e-9;
 /// Box halvings per node visit.
 pub const MAX_SHRINKS: u32 = 4;
 
-/// What the repair did (report section `bezier.optimize`, keys `repair_*`).
+/// What the repair did (not in the report: the stage does not run the repair).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct RepairOutcome {
     /// Elements not certified before.
@@ -59,33 +58,6 @@ pub struct RepairOutcome {
     pub moves: u64,
 }
 
-/// The rational Bézier form of `cell` with the control points `control`, except function
-/// `moved` at `control[moved] + delta`.
-fn element(
-    cell: &SplineCell<'_>,
-    weights: &[f64],
-    control: &[DVec3],
-    moved: Option<(u32, DVec3)>,
-) -> Option<RationalBezier> {
-    let rows: Vec<DVec3> = cell
-        .functions
-        .iter()
-        .map(|&f| {
-            let p = control[f as usize];
-            match moved {
-                Some((a, d)) if a == f => p + d,
-                _ => p,
-            }
-        })
-        .collect();
-    let w: Vec<f64> = cell
-        .functions
-        .iter()
-        .map(|&f| weights[f as usize])
-        .collect();
-    RationalBezier::from_extraction(cell.operator, &w, &rows).ok()
-}
-
 /// The det-J numerator (zero faces cancelled, as the certificate sees it).
 fn numerator(
     cell: &SplineCell<'_>,
@@ -93,7 +65,9 @@ fn numerator(
     control: &[DVec3],
     moved: Option<(u32, DVec3)>,
 ) -> Option<Tensor> {
-    element(cell, weights, control, moved).map(|b| det_numerator(&cancelled_or_as_is(&b)))
+    cell.rational(weights, control, moved)
+        .ok()
+        .map(|b| det_numerator(&cancelled_or_as_is(&b)))
 }
 
 /// Whether the certificate at `depth` proves the numerator positive.
@@ -182,35 +156,38 @@ pub fn repair_certificates(
                 .iter()
                 .map(|(n0, s, _)| lowest(n0, *s))
                 .fold(f64::INFINITY, f64::min);
+            // Rows: per coefficient, (g·x + c0)/scale ≥ t, with g per unit displacement;
+            // with the value c0/scale and Σ|g| (the reach within a box is Σ|g|·hw/scale).
+            let mut rows: Vec<(RatioConstraint, f64, f64)> = Vec::new();
+            for (n0, scale, g) in &lin {
+                for k in 0..n0.coeffs.len() {
+                    let c0 = n0.coeffs[k];
+                    let grad = DVec3::new(
+                        g[0].coeffs[k] - c0,
+                        g[1].coeffs[k] - c0,
+                        g[2].coeffs[k] - c0,
+                    ) / h;
+                    rows.push((
+                        RatioConstraint {
+                            g: grad,
+                            h: c0,
+                            s: *scale,
+                        },
+                        c0 / scale,
+                        grad.x.abs() + grad.y.abs() + grad.z.abs(),
+                    ));
+                }
+            }
+            let reach = |r: &(RatioConstraint, f64, f64), hw: f64| r.2 * hw / r.0.s;
             let mut hw = trust_box * h;
             for _ in 0..=MAX_SHRINKS {
-                // Rows: per coefficient, (g·x + c0)/scale ≥ t, with g per unit displacement.
-                let mut rows: Vec<(RatioConstraint, f64, f64)> = Vec::new();
-                for (n0, scale, g) in &lin {
-                    for k in 0..n0.coeffs.len() {
-                        let c0 = n0.coeffs[k];
-                        let grad = DVec3::new(
-                            g[0].coeffs[k] - c0,
-                            g[1].coeffs[k] - c0,
-                            g[2].coeffs[k] - c0,
-                        ) / h;
-                        let v = c0 / scale;
-                        let reach = (grad.x.abs() + grad.y.abs() + grad.z.abs()) * hw / scale;
-                        rows.push((
-                            RatioConstraint {
-                                g: grad,
-                                h: c0,
-                                s: *scale,
-                            },
-                            v,
-                            reach,
-                        ));
-                    }
-                }
-                let cap = rows.iter().map(|r| r.1 + r.2).fold(f64::INFINITY, f64::min);
+                let cap = rows
+                    .iter()
+                    .map(|r| r.1 + reach(r, hw))
+                    .fold(f64::INFINITY, f64::min);
                 let constraints: Vec<RatioConstraint> = rows
                     .iter()
-                    .filter(|r| r.1 - r.2 <= cap)
+                    .filter(|r| r.1 - reach(r, hw) <= cap)
                     .map(|r| r.0)
                     .collect();
                 let Ok(sol) = max_min_ratio(&constraints, DVec3::ZERO, DVec3::splat(hw)) else {
