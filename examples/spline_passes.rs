@@ -5,10 +5,12 @@
 //! saved after `extract_bezier` (`tsolid build --save-state`) and starts from its optimised
 //! control points. PASSES > 0 (default 6): fresh samples, witnesses and retreat budget, up to
 //! PASSES passes of [`tsolid::systems::extract_bezier::optimize_passes`], printing after each
-//! the elements the certificate does not prove positive and the time. PASSES = 0: the
-//! certificate repair ([`tsolid::systems::extract_bezier::repair`]) instead, then each element
-//! still failing with its Gauss worst and class. `all`: every control point may move (the
-//! stage moves the interior ones only).
+//! the elements the certificate does not prove positive and the time. PASSES = 0: what the
+//! stage runs after its passes instead ([`tsolid::systems::extract_bezier::certificate_repair`]:
+//! the lattice untangling, then the certificate repair), then each element still failing with
+//! its Gauss worst and class, and the sampled Hausdorff distance before and after. `all`:
+//! every control point may move (the stage moves the interior ones only; its boundary
+//! copies slide).
 
 use std::time::Instant;
 
@@ -16,7 +18,7 @@ use anyhow::Context;
 use tsolid::bezier::optimize::{SampleData, SplineCell};
 use tsolid::components::{BezierCell, BezierOperator};
 use tsolid::systems::extract_bezier::{
-    failing_elements, movable_functions, optimize_passes, repair, PassProblem,
+    certificate_repair, failing_elements, movable_functions, optimize_passes, PassProblem,
 };
 use tsolid::Engine;
 
@@ -72,10 +74,20 @@ fn main() -> anyhow::Result<()> {
     };
     if passes == 0 {
         let t = Instant::now();
-        let r = repair(&problem, &mut control);
+        let start = control.clone();
+        let failing: Vec<usize> = failing_elements(&cells, &weights, &control, depth)
+            .into_iter()
+            .map(|f| f.0)
+            .collect();
+        let target = tsolid::bezier::fit_boundary::TargetMesh {
+            positions: &res.input_mesh.positions,
+            triangles: &res.input_mesh.triangles,
+            diagonal: res.input_mesh.diagonal(),
+        };
+        let (lattice, repaired) = certificate_repair(&problem, &mut control, &failing, &target);
         let failing = failing_elements(&cells, &weights, &control, depth);
         println!(
-            "repair of {} elements: {r:?}; {} not certified ({:.1} s)",
+            "{} elements: {lattice:?}; {repaired:?}; {} not certified ({:.1} s)",
             cells.len(),
             failing.len(),
             t.elapsed().as_secs_f64()
@@ -84,6 +96,23 @@ fn main() -> anyhow::Result<()> {
             let b = cells[*e].rational(&weights, &control, None)?;
             let (gauss, class) = tsolid::bezier::jacobian::classify(&b, depth);
             println!("  element {e}: gauss {gauss:.4} {class:?}");
+        }
+        for (name, c) in [("before", &start), ("after", &control)] {
+            let elements: Vec<_> = cells
+                .iter()
+                .map(|cell| cell.rational(&weights, c, None))
+                .collect::<Result<_, _>>()?;
+            let f = tsolid::bezier::fidelity::fidelity(
+                &elements,
+                &res.input_mesh.positions,
+                &res.input_mesh.triangles,
+                res.input_mesh.diagonal(),
+                1.0,
+            )?;
+            println!(
+                "hausdorff {name}: {:.4e} (spline to mesh {:.4e}, mesh to spline {:.4e}) x diagonal",
+                f.hausdorff, f.solid_to_mesh_max, f.mesh_to_solid_max
+            );
         }
         return Ok(());
     }
@@ -99,7 +128,7 @@ fn main() -> anyhow::Result<()> {
     boundary.retreats = 0;
     let mut samples = SampleData::new(&cells, &weights, &control);
     let t = Instant::now();
-    let (report, n) = optimize_passes(
+    let (report, n, _) = optimize_passes(
         &problem,
         &mut control,
         &mut boundary,

@@ -210,6 +210,7 @@ pub static KNOWN_CODES: &[&str] = &[
     "spline_disabled",
     "tspline_holonomy",
     "bezier_inverted",
+    "certificate_repair",
 ];
 
 /// The longest diagnostic code a state file may hold.

@@ -26,9 +26,13 @@
 //! fit at a point's first retreat, all of it at its second, at most
 //! [`crate::bezier::fit_boundary::MAX_RETREATS`] retreats. Then the optimisation runs again
 //! from there (only the elements whose points moved are re-sampled), at most [`MAX_PASSES`]
-//! passes in all. A re-run replaces the previous Bézier entities. The stage does not run the
-//! certificate repair ([`repair`], [`crate::bezier::repair`]); embedders and
-//! `examples/spline_passes.rs` can run it on the result.
+//! passes in all. When elements are still not certified after the passes (and the
+//! optimisation is on), [`certificate_repair`] runs on them: the lattice untangling of
+//! [`crate::bezier::lattice`] (the failing elements' supports on dense lattices, interior
+//! points moving jointly, boundary copies sliding along the input mesh), then the
+//! certificate repair of [`crate::bezier::repair`] (one point at a time on det J's Bernstein
+//! coefficients, no certified element losing its certificate); diagnostic
+//! `certificate_repair` gives the counts. A re-run replaces the previous Bézier entities.
 //!
 //! Cost: O(Bézier elements · IEN · 64), parallel per element, plus one certificate of every
 //! element per pass after the first. Progress: ticks per zone element
@@ -40,6 +44,7 @@ use hecs::Entity;
 use crate::access::Data;
 use crate::bezier::fit_boundary::{fit_boundary, BoundaryFitReport, TargetMesh, MAX_RETREATS};
 use crate::bezier::jacobian::witnesses;
+use crate::bezier::lattice::{untangle_lattice, LatticeOutcome, LatticeUntangle, Slide};
 use crate::bezier::optimize::{
     moved_points, optimize_control_points, ControlNet, FitConfig, FitReport, SampleData,
     SplineCell, MAX_WITNESSES,
@@ -51,7 +56,7 @@ use crate::error::StageError;
 use crate::par;
 use crate::quality::NodeMotion;
 use crate::resources::{QualityMesh, SplineFit, TSplineModel};
-use crate::stage::{Ctx, StageDesc, StageId, StageKind, StageReport};
+use crate::stage::{Ctx, Diagnostic, StageDesc, StageId, StageKind, StageReport};
 use crate::tspline::extract_with_progress;
 use crate::tspline::TSplineError;
 
@@ -137,17 +142,18 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
     let cells: Vec<SplineCell<'_>> = crate::bezier::optimize::cells(&extraction.elements);
     let mesh = &ctx.res.input_mesh;
     let diagonal = mesh.diagonal();
+    let target = TargetMesh {
+        positions: &mesh.positions,
+        triangles: &mesh.triangles,
+        diagonal,
+    };
     // The boundary first (boundary copies only), then the interior against it.
     let boundary = fit_boundary(
         &cells,
         &weights,
         &mut control,
         &movable,
-        &TargetMesh {
-            positions: &mesh.positions,
-            triangles: &mesh.triangles,
-            diagonal,
-        },
+        &target,
         &ctx.config.spline.boundary_fit(),
     );
     let mut boundary = boundary;
@@ -163,13 +169,40 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
         config: ctx.config,
         max_passes: MAX_PASSES,
     };
-    let (mut report, passes) = optimize_passes(
+    let (mut report, passes, checked) = optimize_passes(
         &problem,
         &mut control,
         &mut boundary,
         &mut samples,
         |_, _| {},
     );
+    let mut diagnostics = Vec::new();
+    if problem.optimising() {
+        let failing = checked.unwrap_or_else(|| {
+            failing_elements(&cells, &weights, &control, problem.depth())
+                .into_iter()
+                .map(|f| f.0)
+                .collect()
+        });
+        if !failing.is_empty() {
+            let (lattice, repaired) = certificate_repair(&problem, &mut control, &failing, &target);
+            diagnostics.push(Diagnostic::new(
+                "certificate_repair",
+                format!(
+                    "{} Bézier elements not certified after {passes} optimisation passes; the \
+                     lattice untangling ({} outer rounds, {} kept, {} control points moving) left \
+                     {}, the certificate repair ({} moves) {}",
+                    failing.len(),
+                    lattice.outer_rounds,
+                    lattice.kept,
+                    lattice.moving,
+                    lattice.failing_after,
+                    repaired.moves,
+                    repaired.failing_after
+                ),
+            ));
+        }
+    }
     // Over all passes: which control points differ from the T-mesh nodes.
     boundary.fitted_points = moved_points(&control, &tmesh_control, |f| !movable[f]).0;
     report.moved_nodes = moved_points(&control, &tmesh_control, |f| movable[f]).0;
@@ -216,7 +249,7 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
     ctx.res.bezier_report = None;
     Ok(StageReport {
         n_items: n as u64,
-        diagnostics: Vec::new(),
+        diagnostics,
     })
 }
 
@@ -257,6 +290,18 @@ pub struct PassProblem<'a> {
 }
 
 impl PassProblem<'_> {
+    /// Whether the configuration optimises at all (`spline.optimize_sweeps` or
+    /// `spline.untangle_rounds` > 0).
+    pub fn optimising(&self) -> bool {
+        let fit = self.config.spline.fit();
+        fit.max_sweeps > 0 || fit.untangle.max_rounds > 0
+    }
+
+    /// The certificate depth (`jacobians.certificate_depth`).
+    pub fn depth(&self) -> u32 {
+        self.config.jacobians.certificate_depth
+    }
+
     /// The control net the moves are guarded by (floor `spline.optimize_net_floor`).
     fn net(&self) -> ControlNet<'_> {
         ControlNet {
@@ -271,23 +316,26 @@ impl PassProblem<'_> {
 /// add the failure points as witnesses, retreat fitted points, and again, at most
 /// `max_passes` passes. `on_pass(pass, failing)` is told the number of elements the
 /// certificate does not prove positive after each pass it checks. Returns the last pass's
-/// report and the number of passes.
+/// report, the number of passes, and the elements the certificate does not prove positive
+/// at the returned control points when the last check was after the last pass (`None`:
+/// the passes ended unchecked).
 pub fn optimize_passes(
     p: &PassProblem<'_>,
     control: &mut [DVec3],
     boundary: &mut BoundaryFitReport,
     samples: &mut SampleData,
     mut on_pass: impl FnMut(u32, usize),
-) -> (FitReport, u32) {
+) -> (FitReport, u32, Option<Vec<usize>>) {
     let (cells, movable, weights, tmesh_control) = (p.cells, p.movable, p.weights, p.tmesh_control);
     let fit = p.config.spline.fit();
     // Witnesses alone change nothing without an optimisation to use them.
-    let optimising = fit.max_sweeps > 0 || fit.untangle.max_rounds > 0;
+    let optimising = p.optimising();
     // Per control point: how many retreats moved it.
     let mut steps = vec![0u8; control.len()];
     let depth = p.config.jacobians.certificate_depth;
     let mut passes = 0u32;
     let mut report;
+    let mut checked = None;
     loop {
         report = optimize(p, control, &fit, samples);
         passes += 1;
@@ -297,6 +345,7 @@ pub fn optimize_passes(
         let failing = failing_elements(cells, weights, control, depth);
         on_pass(passes, failing.len());
         if failing.is_empty() {
+            checked = Some(Vec::new());
             break;
         }
         // The certificate's failure points become samples of their elements, so the next
@@ -344,10 +393,11 @@ pub fn optimize_passes(
             }
         }
         if reverted == 0 && (witnessed == 0 || !optimising) {
+            checked = Some(failing.into_iter().map(|f| f.0).collect());
             break;
         }
     }
-    (report, passes)
+    (report, passes, checked)
 }
 
 /// Rounds of the certificate repair at most ([`crate::bezier::repair`]).
@@ -368,6 +418,58 @@ pub fn repair(p: &PassProblem<'_>, control: &mut [DVec3]) -> RepairOutcome {
         p.config.jacobians.certificate_depth,
         REPAIR_ROUNDS,
     )
+}
+
+/// The lattice untangling of the stage ([`crate::bezier::lattice`]): penalty target, lattice
+/// sizes and rounds (measured on the bundled bunny's saved state, see the module docs).
+pub const LATTICE: LatticeUntangle = LatticeUntangle {
+    per_axis: 6,
+    per_axis_failing: 10,
+    max_rounds: 15,
+    iterations: 50,
+    outer_rounds: 4,
+    depth: 0,
+    penalty: 0.2,
+};
+
+/// Surface term of the lattice untangling's sliding boundary copies: a normal shift of
+/// `SLIDE_TOLERANCE` × diagonal costs as much as one lattice sample at the penalty target's
+/// distance 1.
+pub const SLIDE_TOLERANCE: f64 = 1e-3;
+
+/// What the stage does with the elements `failing` that the passes leave not certified:
+/// the lattice untangling of their supports (interior points move, boundary copies slide
+/// along `target`), then the certificate repair ([`repair`]).
+pub fn certificate_repair(
+    p: &PassProblem<'_>,
+    control: &mut [DVec3],
+    failing: &[usize],
+    target: &TargetMesh<'_>,
+) -> (LatticeOutcome, RepairOutcome) {
+    let cfg = LatticeUntangle {
+        depth: p.depth(),
+        ..LATTICE
+    };
+    let slide = Slide {
+        target: *target,
+        weight: 1.0,
+        tolerance: SLIDE_TOLERANCE,
+    };
+    let lattice = untangle_lattice(
+        p.cells,
+        p.weights,
+        control,
+        p.movable,
+        failing,
+        &cfg,
+        Some(&slide),
+    );
+    let repaired = if lattice.failing_after > 0 {
+        repair(p, control)
+    } else {
+        RepairOutcome::default()
+    };
+    (lattice, repaired)
 }
 
 /// The elements the certificate of `certify_jacobians` (at `depth`) does not prove positive,

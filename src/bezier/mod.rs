@@ -10,6 +10,7 @@ pub mod element;
 pub mod fidelity;
 pub mod fit_boundary;
 pub mod jacobian;
+pub mod lattice;
 pub mod optimize;
 pub mod repair;
 pub mod untangle;

@@ -45,7 +45,7 @@ pub const MIN_GAIN: f64 = 1e-9;
 /// Box halvings per node visit.
 pub const MAX_SHRINKS: u32 = 4;
 
-/// What the repair did (not in the report: the stage does not run the repair).
+/// What the repair did (diagnostic `certificate_repair` of `extract_bezier`).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct RepairOutcome {
     /// Elements not certified before.

@@ -197,6 +197,27 @@ pub(super) struct SplineProblem<'a> {
     pub(super) worst: &'a [f64],
 }
 
+/// The dof block of every function (`u32::MAX`: not moving; block `d` is `moving[d]`) and
+/// the elements in the support of a moving function, ascending (`incident[A]`: the
+/// (element, row) pairs of function `A`).
+pub(super) fn blocks_and_support(
+    moving: &[u32],
+    n_functions: usize,
+    incident: &[Vec<(u32, u32)>],
+) -> (Vec<u32>, Vec<u32>) {
+    let mut block = vec![u32::MAX; n_functions];
+    for (d, &f) in moving.iter().enumerate() {
+        block[f as usize] = d as u32;
+    }
+    let mut support: Vec<u32> = moving
+        .iter()
+        .flat_map(|&f| incident[f as usize].iter().map(|&(e, _)| e))
+        .collect();
+    support.sort_unstable();
+    support.dedup();
+    (block, support)
+}
+
 /// [`untangle_control_points`] from sample data computed at `control`.
 pub(super) fn untangle_samples(
     p: &SplineProblem<'_>,
@@ -228,16 +249,7 @@ pub(super) fn untangle_samples(
     if moving.is_empty() {
         return out;
     }
-    let mut block = vec![u32::MAX; control.len()];
-    for (d, &f) in moving.iter().enumerate() {
-        block[f as usize] = d as u32;
-    }
-    let mut active_ids: Vec<u32> = moving
-        .iter()
-        .flat_map(|&f| incident[f as usize].iter().map(|&(e, _)| e))
-        .collect();
-    active_ids.sort_unstable();
-    active_ids.dedup();
+    let (block, active_ids) = blocks_and_support(&moving, control.len(), incident);
     let active: Vec<Active> = par::map(&active_ids, |&e| {
         let cell = &cells[e as usize];
         let d = &data[e as usize];
