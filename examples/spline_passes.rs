@@ -79,11 +79,7 @@ fn main() -> anyhow::Result<()> {
             .into_iter()
             .map(|f| f.0)
             .collect();
-        let target = tsolid::bezier::fit_boundary::TargetMesh {
-            positions: &res.input_mesh.positions,
-            triangles: &res.input_mesh.triangles,
-            diagonal: res.input_mesh.diagonal(),
-        };
+        let target = tsolid::bezier::fit_boundary::TargetMesh::of(&res.input_mesh);
         let (lattice, repaired) = certificate_repair(&problem, &mut control, &failing, &target);
         let failing = failing_elements(&cells, &weights, &control, depth);
         println!(

@@ -142,11 +142,7 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
     let cells: Vec<SplineCell<'_>> = crate::bezier::optimize::cells(&extraction.elements);
     let mesh = &ctx.res.input_mesh;
     let diagonal = mesh.diagonal();
-    let target = TargetMesh {
-        positions: &mesh.positions,
-        triangles: &mesh.triangles,
-        diagonal,
-    };
+    let target = TargetMesh::of(mesh);
     // The boundary first (boundary copies only), then the interior against it.
     let boundary = fit_boundary(
         &cells,

@@ -230,6 +230,17 @@ pub struct TargetMesh<'a> {
     pub diagonal: f64,
 }
 
+impl<'a> TargetMesh<'a> {
+    /// The input mesh as a target, distances relative to its bounding-box diagonal.
+    pub fn of(mesh: &'a crate::mesh::InputMesh) -> Self {
+        TargetMesh {
+            positions: &mesh.positions,
+            triangles: &mesh.triangles,
+            diagonal: mesh.diagonal(),
+        }
+    }
+}
+
 /// Fits the boundary control points of `cells` to `target` (module docs). `fixed[f]` control
 /// points never move.
 pub fn fit_boundary(

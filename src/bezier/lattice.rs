@@ -232,6 +232,8 @@ pub fn untangle_lattice(
         failing_after: failing.len() as u64,
         ..LatticeOutcome::default()
     };
+    // Per element: its certificate at the current control points, once computed.
+    let mut known: Vec<Option<bool>> = vec![None; cells.len()];
     // Per failing element: its witness points so far.
     let mut extra: std::collections::BTreeMap<usize, Vec<DVec3>> = Default::default();
     for _ in 0..cfg.outer_rounds {
@@ -265,9 +267,23 @@ pub fn untangle_lattice(
         let (block, active_ids) = blocks_and_support(&moving, control.len(), &incident);
         out.moving = moving.len() as u64;
         out.active = active_ids.len() as u64;
-        let before_ok: Vec<bool> = par::map(&active_ids, |&e| {
+        // Certificates known from an earlier round are still valid: every element whose
+        // control points a kept round moved was active in it and certified after it.
+        let unknown: Vec<u32> = active_ids
+            .iter()
+            .copied()
+            .filter(|&e| known[e as usize].is_none())
+            .collect();
+        let fresh = par::map(&unknown, |&e| {
             certified(&cells[e as usize], weights, control, cfg.depth)
         });
+        for (&e, ok) in unknown.iter().zip(fresh) {
+            known[e as usize] = Some(ok);
+        }
+        let before_ok: Vec<bool> = active_ids
+            .iter()
+            .map(|&e| known[e as usize].unwrap_or(false))
+            .collect();
         let snapshot = control.to_vec();
         let active: Vec<Active> = par::map(&active_ids, |&e| {
             let cell = &cells[e as usize];
@@ -451,6 +467,9 @@ pub fn untangle_lattice(
             continue;
         }
         out.kept += 1;
+        for (&e, &ok) in active_ids.iter().zip(&after_ok) {
+            known[e as usize] = Some(ok);
+        }
         failing = active_ids
             .iter()
             .zip(&after_ok)
