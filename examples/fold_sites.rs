@@ -9,7 +9,11 @@
 //! certificate's first witness point and the smallest Bernstein coefficient of det J's
 //! numerator; then its active functions: how many, how many the optimisation may move
 //! (interior nodes), how many are boundary copies still moved by the boundary fitting, and
-//! which of its faces are boundary faces (all weights zero there).
+//! which of its faces are boundary faces (all weights zero there); then its parametric box's
+//! extent, its class at the
+//! next three certificate depths, and the smallest ratio det(GᵀG) / (tr(GᵀG)/3)³ over a 13³
+//! lattice of its basis gradients G (one row ∇R_A per active function; 0 where no control
+//! points give a positive Jacobian, 1 where the gradients are isotropic).
 
 use anyhow::Context;
 use glam::DVec3;
@@ -25,7 +29,8 @@ fn main() -> anyhow::Result<()> {
     let path = args.next().context("usage: fold_sites STATE_FILE [GRID]")?;
     let grid: usize = args.next().map_or(Ok(40), |g| g.parse())?;
     let engine = Engine::load_state(std::fs::File::open(&path).context(path)?)?;
-    let mut cells: Vec<(u32, u32, bool, BezierGeometry, Vec<u32>)> = engine
+    #[allow(clippy::type_complexity)]
+    let mut cells: Vec<(u32, u32, bool, BezierGeometry, BezierOperator, [i64; 3])> = engine
         .world()
         .query::<(&BezierCell, &BezierGeometry, &BezierOperator)>()
         .iter()
@@ -35,7 +40,8 @@ fn main() -> anyhow::Result<()> {
                 c.element,
                 c.reconciled,
                 g.clone(),
-                o.functions.clone(),
+                o.clone(),
+                std::array::from_fn(|k| c.hi[k] - c.lo[k]),
             )
         })
         .collect();
@@ -57,7 +63,15 @@ fn main() -> anyhow::Result<()> {
     cells.sort_by_key(|c| c.0);
     let depth = engine.config().jacobians.certificate_depth;
     let inset = DVec3::splat(1e-4);
-    for (order, element, zone, g, functions) in &cells {
+    let weights = vec![1.0; tmesh.len()];
+    let lattice: Vec<DVec3> = (0..13usize.pow(3))
+        .map(|i| {
+            let t = |k: usize| 0.002 + 0.996 * k as f64 / 12.0;
+            DVec3::new(t(i % 13), t((i / 13) % 13), t(i / 169))
+        })
+        .collect();
+    for (order, element, zone, g, op, extent) in &cells {
+        let functions = &op.functions;
         let b = g.to_rational();
         let (gauss, class) = classify(&b, depth);
         if class == CertificateClass::CertifiedPositive {
@@ -95,6 +109,33 @@ fn main() -> anyhow::Result<()> {
             negative as f64 / ((grid + 1).pow(3)) as f64,
             det_numerator(&bc).min_coeff(),
             functions.len()
+        );
+        let deeper: Vec<_> = (depth + 1..=depth + 3).map(|d| classify(&b, d).1).collect();
+        let cell = tsolid::bezier::optimize::SplineCell {
+            functions: &op.functions,
+            operator: &op.operator,
+        };
+        let (grads, _) =
+            tsolid::bezier::lattice::basis_gradients(&cell, &weights, &fit.control, &lattice);
+        let mut rank = (f64::INFINITY, DVec3::ZERO);
+        for (q, s) in lattice.iter().enumerate() {
+            let m = grads.iter().fold(glam::DMat3::ZERO, |m, g| {
+                let v = g[q];
+                m + glam::DMat3::from_cols(v * v.x, v * v.y, v * v.z)
+            });
+            let tr = (m.x_axis.x + m.y_axis.y + m.z_axis.z) / 3.0;
+            let ratio = m.determinant() / (tr * tr * tr);
+            if ratio < rank.0 {
+                rank = (ratio, *s);
+            }
+        }
+        println!(
+            "  box extent {extent:?} (units of 2^-20); at depths {}..{}: {deeper:?}; basis \
+             gradient rank ratio min {:.3e} at {:.3}",
+            depth + 1,
+            depth + 3,
+            rank.0,
+            rank.1
         );
     }
     Ok(())

@@ -10,7 +10,10 @@
 //! the lattice untangling, then the certificate repair), then each element still failing with
 //! its Gauss worst and class, and the sampled Hausdorff distance before and after. `all`:
 //! every control point may move (the stage moves the interior ones only; its boundary
-//! copies slide).
+//! copies slide). With PASSES = 0, `KEY=VALUE` arguments change the stage's
+//! [`tsolid::systems::extract_bezier::CERTIFICATE_REPAIR`]: `tau`, `p` (exponent), `base`,
+//! `fail` (lattice points per axis), `outer`, `rounds`, `iters`, `sw` (surface weight),
+//! `tol` (its tolerance).
 
 use std::time::Instant;
 
@@ -19,6 +22,7 @@ use tsolid::bezier::optimize::{SampleData, SplineCell};
 use tsolid::components::{BezierCell, BezierOperator};
 use tsolid::systems::extract_bezier::{
     certificate_repair, failing_elements, movable_functions, optimize_passes, PassProblem,
+    CERTIFICATE_REPAIR,
 };
 use tsolid::Engine;
 
@@ -26,9 +30,30 @@ fn main() -> anyhow::Result<()> {
     let mut args = std::env::args().skip(1);
     let path = args
         .next()
-        .context("usage: spline_passes STATE_FILE [PASSES] [all]")?;
+        .context("usage: spline_passes STATE_FILE [PASSES] [all] [KEY=VALUE ...]")?;
     let passes: u32 = args.next().map_or(Ok(6), |g| g.parse())?;
-    let all_movable = args.next().is_some_and(|a| a == "all");
+    let mut all_movable = false;
+    let mut settings = CERTIFICATE_REPAIR;
+    for a in args {
+        let (key, value) = match a.split_once('=') {
+            Some((k, v)) => (k.to_string(), v.parse::<f64>().context(a.clone())?),
+            None => (a.clone(), 0.0),
+        };
+        let l = &mut settings.lattice;
+        match key.as_str() {
+            "all" => all_movable = true,
+            "tau" => l.penalty = value,
+            "p" => l.exponent = value as i32,
+            "base" => l.per_axis = value as usize,
+            "fail" => l.per_axis_failing = value as usize,
+            "outer" => l.outer_rounds = value as u32,
+            "rounds" => l.max_rounds = value as u32,
+            "iters" => l.iterations = value as u32,
+            "sw" => settings.slide_weight = value,
+            "tol" => settings.slide_tolerance = value,
+            _ => anyhow::bail!("unknown argument {a}"),
+        }
+    }
     let engine = Engine::load_state(std::fs::File::open(&path).context(path)?)?;
     let mut ops: Vec<(u32, BezierOperator)> = engine
         .world()
@@ -80,7 +105,9 @@ fn main() -> anyhow::Result<()> {
             .map(|f| f.0)
             .collect();
         let target = tsolid::bezier::fit_boundary::TargetMesh::of(&res.input_mesh);
-        let (lattice, repaired) = certificate_repair(&problem, &mut control, &failing, &target);
+        println!("{settings:?}");
+        let (lattice, repaired) =
+            certificate_repair(&problem, &mut control, &failing, &target, &settings);
         let failing = failing_elements(&cells, &weights, &control, depth);
         println!(
             "{} elements: {lattice:?}; {repaired:?}; {} not certified ({:.1} s)",

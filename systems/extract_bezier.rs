@@ -181,7 +181,13 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
                 .collect()
         });
         if !failing.is_empty() {
-            let (lattice, repaired) = certificate_repair(&problem, &mut control, &failing, &target);
+            let (lattice, repaired) = certificate_repair(
+                &problem,
+                &mut control,
+                &failing,
+                &target,
+                &CERTIFICATE_REPAIR,
+            );
             diagnostics.push(Diagnostic::new(
                 "certificate_repair",
                 format!(
@@ -426,30 +432,50 @@ pub const LATTICE: LatticeUntangle = LatticeUntangle {
     outer_rounds: 4,
     depth: 0,
     penalty: 0.2,
+    exponent: 2,
 };
 
-/// Surface term of the lattice untangling's sliding boundary copies: a normal shift of
-/// `SLIDE_TOLERANCE` × diagonal costs as much as one lattice sample at the penalty target's
-/// distance 1.
-pub const SLIDE_TOLERANCE: f64 = 1e-3;
+/// Settings of [`certificate_repair`]: the lattice untangling (its `depth` is replaced by the
+/// problem's) and the surface term of its sliding boundary copies, in which a normal shift
+/// of `slide_tolerance` × diagonal costs `slide_weight` times one lattice sample at the
+/// penalty target's distance 1.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CertificateRepair {
+    /// The lattice untangling.
+    pub lattice: LatticeUntangle,
+    /// Weight of the surface term (0: the boundary copies slide in their tangent planes
+    /// with nothing holding the surface).
+    pub slide_weight: f64,
+    /// Normal shift (× diagonal) that costs `slide_weight`.
+    pub slide_tolerance: f64,
+}
+
+/// What the stage runs ([`certificate_repair`]).
+pub const CERTIFICATE_REPAIR: CertificateRepair = CertificateRepair {
+    lattice: LATTICE,
+    slide_weight: 1.0,
+    slide_tolerance: 1e-3,
+};
 
 /// What the stage does with the elements `failing` that the passes leave not certified:
 /// the lattice untangling of their supports (interior points move, boundary copies slide
-/// along `target`), then the certificate repair ([`repair`]).
+/// along `target`), then the certificate repair ([`repair`]). The stage passes
+/// [`CERTIFICATE_REPAIR`]; `examples/spline_passes` other settings.
 pub fn certificate_repair(
     p: &PassProblem<'_>,
     control: &mut [DVec3],
     failing: &[usize],
     target: &TargetMesh<'_>,
+    settings: &CertificateRepair,
 ) -> (LatticeOutcome, RepairOutcome) {
     let cfg = LatticeUntangle {
         depth: p.depth(),
-        ..LATTICE
+        ..settings.lattice
     };
     let slide = Slide {
         target: *target,
-        weight: 1.0,
-        tolerance: SLIDE_TOLERANCE,
+        weight: settings.slide_weight,
+        tolerance: settings.slide_tolerance,
     };
     let lattice = untangle_lattice(
         p.cells,

@@ -18,8 +18,8 @@
 //! failing element `per_axis_failing³`; off the zero-weight faces), a failing element also at
 //! its certificate witnesses ([`super::jacobian::witnesses`]). The Jacobian at a sample is
 //! linear in the control points (`J(s) = Σ_A C_A ∇R_A(s)ᵀ`, `R_A` independent of them), and
-//! the energy `Σ (τ − sj)²` over the samples whose scaled Jacobian `sj` is below the target
-//! τ (scale-free and bounded, so one badly folded sample cannot outweigh the rest; a shape
+//! the energy `Σ (τ − sj)^p` (`exponent` p, 2 in the stage) over the samples whose scaled
+//! Jacobian `sj` is below the target τ (scale-free and bounded, so one badly folded sample cannot outweigh the rest; a shape
 //! energy over all samples of thousands of active elements left the fold in place on the
 //! bunny) is minimised jointly with L-BFGS (restarted up to `max_rounds` times). The run
 //! with the fewest elements negative at a sample (then the highest worst sample) is the
@@ -28,6 +28,14 @@
 //! elements the candidate leaves failing gain the witnesses of the candidate and the round
 //! is repeated from where it started; outer rounds stop when the witnesses stop growing, no
 //! element fails, or after `outer_rounds`.
+//!
+//! # Where it stops (bundled bunny, the passes' 29 failing elements)
+//! 10 are left, all in T-mesh elements 7149 and 7152 (reconciled zone, pillow layer) and
+//! their neighbours, whatever the settings: p = 4 (10), every control point movable (10),
+//! every point movable without the surface term (9, worst lattice sample 0.014–0.03 but
+//! positive everywhere on the lattice), the same with 16³ lattices and 8 outer rounds
+//! (see ARCHITECTURE.md "Where the passes stop short"). The dense minima lie on the Bézier
+//! elements' faces; the basis gradients keep full rank (ratio ≥ 0.03, `fold_sites`).
 //!
 //! Determinism: per-element terms in parallel into arrays, summed in element order; the
 //! L-BFGS iteration is sequential.
@@ -68,9 +76,11 @@ pub struct LatticeUntangle {
     pub outer_rounds: u32,
     /// Certificate depth (`jacobians.certificate_depth`).
     pub depth: u32,
-    /// Penalty target τ > 0: the energy is Σ (τ − sj)² over the samples whose scaled
+    /// Penalty target τ > 0: the energy is Σ (τ − sj)^p over the samples whose scaled
     /// Jacobian sj is below τ.
     pub penalty: f64,
+    /// The exponent p ≥ 2 of the penalty: the larger, the more the worst samples dominate.
+    pub exponent: i32,
 }
 
 /// Boundary copies may slide: each moves in the tangent plane of the input mesh at its
@@ -101,6 +111,10 @@ pub struct LatticeOutcome {
     pub moving: u64,
     /// Active elements (last outer round).
     pub active: u64,
+    /// Active elements negative at a lattice sample after the last round's L-BFGS runs.
+    pub lattice_negative: u64,
+    /// The worst scaled Jacobian at their lattice samples then.
+    pub lattice_worst: f64,
 }
 
 /// One active element: dof blocks of its moving rows, per sample their basis gradients
@@ -115,7 +129,7 @@ struct Active {
 
 /// Per row of `cell` and per point of `points`: the rational basis gradient ∇R_r, and the
 /// Jacobian at `control` per point.
-fn basis_gradients(
+pub fn basis_gradients(
     cell: &SplineCell<'_>,
     weights: &[f64],
     control: &[DVec3],
@@ -379,7 +393,9 @@ pub fn untangle_lattice(
         let eval = |x: &[f64], g: Option<&mut [f64]>| -> (f64, u64, f64) {
             let with_grad = g.is_some();
             let disp = displacements(x);
-            let terms = par::map(&active, |a| element_energy(a, &disp, penalty, with_grad));
+            let terms = par::map(&active, |a| {
+                element_energy(a, &disp, penalty, cfg.exponent, with_grad)
+            });
             let shifts = par::map(&surface, |(entries, n)| {
                 n.dot(
                     entries
@@ -444,6 +460,8 @@ pub fn untangle_lattice(
             certified(&cells[e as usize], weights, control, cfg.depth)
         });
         let fails = |ok: &[bool]| ok.iter().filter(|&&o| !o).count();
+        out.lattice_negative = best.0;
+        out.lattice_worst = best.1;
         if fails(&after_ok) >= fails(&before_ok) {
             // The elements the candidate leaves failing are sampled where it fails them
             // too, and the round starts again from the snapshot.
@@ -494,6 +512,7 @@ fn element_energy(
     a: &Active,
     displacement: &[DVec3],
     penalty: f64,
+    exponent: i32,
     with_grad: bool,
 ) -> (f64, Vec<DVec3>, f64, f64) {
     let n = a.blocks.len();
@@ -521,9 +540,10 @@ fn element_energy(
         let sj = if norm > 0.0 { det / norm } else { -1.0 };
         let (eq, dj) = if sj < penalty && norm > 0.0 {
             let r = penalty - sj;
+            let slope = f64::from(exponent) * r.powi(exponent - 1);
             let d: [DVec3; 3] =
-                std::array::from_fn(|c| -2.0 * r * (k[c] / norm - sj * jn[c] / l2[c]));
-            (r * r, d)
+                std::array::from_fn(|c| -slope * (k[c] / norm - sj * jn[c] / l2[c]));
+            (r.powi(exponent), d)
         } else {
             (0.0, [DVec3::ZERO; 3])
         };
@@ -554,6 +574,7 @@ mod tests {
             outer_rounds: 4,
             depth: 3,
             penalty: 0.1,
+            exponent: 2,
         }
     }
 
@@ -635,6 +656,53 @@ mod tests {
         assert!(control.iter().zip(&start).any(|(a, b)| a != b));
         for (n, (a, b)) in control.iter().zip(&start).enumerate() {
             assert!((a.z - b.z).abs() < 1e-12, "point {n}: z {} -> {}", b.z, a.z);
+        }
+    }
+
+    /// The gradient of one element's energy is the derivative of its energy (central
+    /// differences) for the exponents 2 and 4, with samples below the target and above it.
+    #[test]
+    fn the_energy_gradient_matches_finite_differences() {
+        let j0 = [
+            DMat3::from_cols(
+                DVec3::new(1.0, 0.2, -0.1),
+                DVec3::new(0.3, 0.1, 0.4),
+                DVec3::new(-0.2, 0.5, 0.05),
+            ),
+            DMat3::IDENTITY,
+        ];
+        let grads = vec![
+            [0.3, -0.2, 0.7],
+            [0.1, 0.4, -0.5],
+            [-0.6, 0.2, 0.1],
+            [0.2, 0.2, 0.3],
+        ];
+        let a = Active {
+            blocks: vec![0, 1],
+            grads,
+            j0: j0.to_vec(),
+            size: 1.0,
+        };
+        let x = [DVec3::new(0.05, -0.02, 0.03), DVec3::new(-0.04, 0.01, 0.02)];
+        for exponent in [2, 4] {
+            let (e, g, _, _) = element_energy(&a, &x, 0.5, exponent, true);
+            assert!(e > 0.0);
+            for (b, gb) in g.iter().enumerate() {
+                for k in 0..3 {
+                    let h = 1e-6;
+                    let shifted = |t: f64| {
+                        let mut y = x;
+                        y[b][k] += t;
+                        element_energy(&a, &y, 0.5, exponent, false).0
+                    };
+                    let fd = (shifted(h) - shifted(-h)) / (2.0 * h);
+                    assert!(
+                        (fd - gb[k]).abs() < 1e-6 * (1.0 + fd.abs()),
+                        "p {exponent} block {b} axis {k}: {fd} against {}",
+                        gb[k]
+                    );
+                }
+            }
         }
     }
 }
