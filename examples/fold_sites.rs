@@ -10,10 +10,10 @@
 //! numerator; then its active functions: how many, how many the optimisation may move
 //! (interior nodes), how many are boundary copies still moved by the boundary fitting, and
 //! which of its faces are boundary faces (all weights zero there); then its parametric box's
-//! extent, its class at the
-//! next three certificate depths, and the smallest ratio det(GᵀG) / (tr(GᵀG)/3)³ over a 13³
-//! lattice of its basis gradients G (one row ∇R_A per active function; 0 where no control
-//! points give a positive Jacobian, 1 where the gradients are isotropic).
+//! extent, its class at the next three certificate depths, and the smallest ratio
+//! det(GᵀG) / (tr(GᵀG)/3)³ over a 13³ lattice of its basis gradients G (one row ∇R_A per
+//! active function, independent of the control points; 0 where no control points give a
+//! positive Jacobian, 1 where the gradients are isotropic).
 
 use anyhow::Context;
 use glam::DVec3;

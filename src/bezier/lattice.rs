@@ -19,9 +19,9 @@
 //! its certificate witnesses ([`super::jacobian::witnesses`]). The Jacobian at a sample is
 //! linear in the control points (`J(s) = Σ_A C_A ∇R_A(s)ᵀ`, `R_A` independent of them), and
 //! the energy `Σ (τ − sj)^p` (`exponent` p, 2 in the stage) over the samples whose scaled
-//! Jacobian `sj` is below the target τ (scale-free and bounded, so one badly folded sample cannot outweigh the rest; a shape
-//! energy over all samples of thousands of active elements left the fold in place on the
-//! bunny) is minimised jointly with L-BFGS (restarted up to `max_rounds` times). The run
+//! Jacobian `sj` is below the target τ (scale-free and bounded, so one badly folded sample
+//! cannot outweigh the rest; a shape energy over all samples of thousands of active
+//! elements left the fold in place on the bunny) is minimised jointly with L-BFGS (restarted up to `max_rounds` times). The run
 //! with the fewest elements negative at a sample (then the highest worst sample) is the
 //! candidate; it is kept only if, with the certificate at `depth`, fewer active elements
 //! fail than before (a few may lose their certificate while more gain one). Otherwise the
@@ -30,12 +30,13 @@
 //! element fails, or after `outer_rounds`.
 //!
 //! # Where it stops (bundled bunny, the passes' 29 failing elements)
-//! 10 are left, all in T-mesh elements 7149 and 7152 (reconciled zone, pillow layer) and
-//! their neighbours, whatever the settings: p = 4 (10), every control point movable (10),
-//! every point movable without the surface term (9, worst lattice sample 0.014–0.03 but
-//! positive everywhere on the lattice), the same with 16³ lattices and 8 outer rounds
-//! (see ARCHITECTURE.md "Where the passes stop short"). The dense minima lie on the Bézier
-//! elements' faces; the basis gradients keep full rank (ratio ≥ 0.03, `fold_sites`).
+//! 7–15 are left with every setting tried (p = 4; every control point movable, with and
+//! without the surface term; 16³ lattices and 8 outer rounds), all in T-mesh elements
+//! 7149 and 7152 (reconciled zone, pillow layer) and their neighbours; only every point
+//! free without the surface term on 16³ lattices leaves none proven inverted, with the
+//! boundary off the mesh there (ARCHITECTURE.md "Where the passes stop short"). The dense
+//! minima lie on the Bézier elements' faces; the basis gradients keep full rank (ratio
+//! ≥ 0.03, `examples/fold_sites`).
 //!
 //! Determinism: per-element terms in parallel into arrays, summed in element order; the
 //! L-BFGS iteration is sequential.
