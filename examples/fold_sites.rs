@@ -64,12 +64,7 @@ fn main() -> anyhow::Result<()> {
     let depth = engine.config().jacobians.certificate_depth;
     let inset = DVec3::splat(1e-4);
     let weights = vec![1.0; tmesh.len()];
-    let lattice: Vec<DVec3> = (0..13usize.pow(3))
-        .map(|i| {
-            let t = |k: usize| 0.002 + 0.996 * k as f64 / 12.0;
-            DVec3::new(t(i % 13), t((i / 13) % 13), t(i / 169))
-        })
-        .collect();
+    let lattice = tsolid::bezier::lattice::lattice(13);
     for (order, element, zone, g, op, extent) in &cells {
         let functions = &op.functions;
         let b = g.to_rational();

@@ -184,7 +184,7 @@ pub fn basis_gradients(
 }
 
 /// The `per_axis³` lattice of [`LATTICE_INSET`, 1 − `LATTICE_INSET`]³, ξ fastest.
-fn lattice(per_axis: usize) -> Vec<DVec3> {
+pub fn lattice(per_axis: usize) -> Vec<DVec3> {
     let n = per_axis.max(2);
     let t = |i: usize| LATTICE_INSET + (1.0 - 2.0 * LATTICE_INSET) * i as f64 / (n - 1) as f64;
     let mut out = Vec::with_capacity(n * n * n);
