@@ -141,6 +141,15 @@ pub struct SplineConfig {
     /// (README "Status"). Range 1–10⁹.
     #[serde(default = "default_max_bezier_elements")]
     pub max_bezier_elements: u64,
+    /// How the irregular zone is made C0 (`extract_bezier`): `nested` (default) splits the
+    /// zone's Bézier boxes only where two faces overlap without one containing the other and
+    /// gives the fine side of every hanging face the coarse side's trace; `conforming` (the
+    /// scheme before stop 30) splits them until every face they share is a whole face of
+    /// both, which cascades along knot planes (duck_319 at the defaults: 32,415 Bézier
+    /// elements against 11,566), and averages the shared slots
+    /// ([`crate::tspline::ZoneSplit`]).
+    #[serde(default)]
+    pub zone_split: crate::tspline::ZoneSplit,
 }
 
 fn default_max_bezier_elements() -> u64 {
@@ -164,6 +173,7 @@ impl SplineConfig {
             fit_tolerance: 1e-4,
             fit_vertex_weight: 4.0,
             max_bezier_elements: default_max_bezier_elements(),
+            zone_split: crate::tspline::ZoneSplit::Nested,
         }
     }
 

@@ -57,7 +57,7 @@ use crate::par;
 use crate::quality::NodeMotion;
 use crate::resources::{QualityMesh, SplineFit, TSplineModel};
 use crate::stage::{Ctx, Diagnostic, StageDesc, StageId, StageKind, StageReport};
-use crate::tspline::extract_with_progress;
+use crate::tspline::extract_with;
 use crate::tspline::TSplineError;
 
 /// Optimisation passes at most: the first, then one after each round of witnesses and
@@ -129,11 +129,12 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
         .ok_or(StageError::missing("control point"))?;
     let weights = vec![1.0; control.len()];
     let max_bezier = usize::try_from(ctx.config.spline.max_bezier_elements).unwrap_or(usize::MAX);
-    let mut extraction = extract_with_progress(
+    let mut extraction = extract_with(
         &model.topology,
         &control,
         &weights,
         max_bezier,
+        ctx.config.spline.zone_split,
         ctx.progress,
     )?;
     let tmesh_control = control.clone();

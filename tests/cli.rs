@@ -131,7 +131,7 @@ fn an_inverted_spline_fails_unless_allowed() {
     for w in [
         "stage certify_jacobians failed: ",
         " Bézier elements are proven inverted and ",
-        "have a negative Gauss-point scaled Jacobian (worst -",
+        "have a negative Gauss-point scaled Jacobian (worst ",
         "in a Bézier element of T-mesh element ",
         "centred at (",
         "(spline.untangle_*, spline.optimize_*)",

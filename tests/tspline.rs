@@ -551,8 +551,10 @@ proptest! {
 use glam::DVec3;
 use tsolid::bezier::jacobian::{certify, gauss_scaled_jacobians};
 use tsolid::bezier::CertificateClass;
+use tsolid::progress::NoProgress;
 use tsolid::tspline::{
-    apply_xform, bezier_faces, extract, node_sources, polynomial_jet, Extraction, NodeSource,
+    apply_xform, bezier_faces, extract, extract_with, node_sources, polynomial_jet, Extraction,
+    NodeSource, ZoneSplit,
 };
 
 fn leaf_children((l, i): Leaf) -> impl Iterator<Item = Leaf> {
@@ -709,13 +711,26 @@ fn face_jumps(
 #[test]
 fn extraction_is_watertight_with_partition_of_unity() {
     for (name, t) in extraction_meshes() {
-        for perturb in [false, true] {
+        for (perturb, split) in [
+            (false, ZoneSplit::Nested),
+            (true, ZoneSplit::Nested),
+            (false, ZoneSplit::Conforming),
+            (true, ZoneSplit::Conforming),
+        ] {
             let (c, w) = controls(t, perturb, 3);
-            let ext = extract(t, &c, &w).unwrap_or_else(|e| panic!("{name}: {e}"));
+            let ext = extract_with(t, &c, &w, usize::MAX, split, &NoProgress)
+                .unwrap_or_else(|e| panic!("{name}: {e}"));
             let st = ext.stats;
             eprintln!("{name} perturbed={perturb}: {st:?}");
+            assert_eq!(st.zone_split, split);
             assert!(st.max_frozen_jump < 1e-12, "{name}: {st:?}");
+            assert!(st.max_zone_jump < 1e-12, "{name}: {st:?}");
             assert!(st.n_reconciled > 0 && st.n_reconciled <= st.n_bezier);
+            // The nested split keeps hanging faces (their fine sides constrained); the
+            // conforming one has none.
+            if split == ZoneSplit::Conforming {
+                assert_eq!(st.n_constrained_slots, 0, "{name}");
+            }
             let mut rng = Rng(17);
             let (mut pu, mut repro, mut checked) = (0.0f64, 0.0f64, 0usize);
             for b in &ext.elements {
@@ -781,9 +796,13 @@ fn jet_in_frame0(
 
 #[test]
 fn c2_outside_the_reconciled_zone() {
-    for (name, t) in extraction_meshes() {
+    for ((name, t), split) in extraction_meshes()
+        .iter()
+        .flat_map(|m| [(m, ZoneSplit::Nested), (m, ZoneSplit::Conforming)])
+    {
         let (c, w) = controls(t, true, 5);
-        let ext = extract(t, &c, &w).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let ext = extract_with(t, &c, &w, usize::MAX, split, &NoProgress)
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
         let faces = bezier_faces(t, &ext);
         let (mut worst, mut n_faces) = (0.0f64, 0usize);
         for f in &faces {

@@ -116,6 +116,27 @@ pub enum TSplineError {
         /// Second Bézier element.
         b: usize,
     },
+    /// After the nested reconciliation (`spline.zone_split = nested`) two Bézier elements
+    /// still disagree on a shared face piece (an internal invariant: a hanging configuration
+    /// the constraints do not cover).
+    #[error("zone bezier elements {a} and {b} disagree by {jump:e} (operator units) on a shared face piece after the nested reconciliation; use spline.zone_split = conforming")]
+    ZoneGap {
+        /// First Bézier element (work-box index).
+        a: usize,
+        /// Second Bézier element.
+        b: usize,
+        /// Largest coefficient difference on the piece.
+        jump: f64,
+    },
+    /// The hanging-face constraints of the nested reconciliation did not settle (a chain of
+    /// masters longer than the round limit, or a cycle).
+    #[error("the {constraints} hanging-face constraints of the nested reconciliation still change after {rounds} rounds; use spline.zone_split = conforming")]
+    ZoneConstraints {
+        /// Constrained slots.
+        constraints: usize,
+        /// Rounds run.
+        rounds: usize,
+    },
     /// The Bézier elements reach the budget (`spline.max_bezier_elements`) before their
     /// operators are built: the Step-A boxes plus the conforming split of the irregular zone
     /// so far.

@@ -10,18 +10,25 @@
 //!   as the two elements of every conflicting face and grows only where a frozen slot (below)
 //!   would be inconsistent: the non-zone elements at such a slot join it (`zone_elements`).
 //! * **Step C** (reconcile): the Bézier boxes of the zone are split (exactly: a sub-box row
-//!   is the extraction on the sub-box, which equals de Casteljau subdivision) until every face
-//!   piece shared by two zone elements is a whole face of a box on both sides (conforming).
-//!   Then every Bézier slot that is not a body slot and lies only on zone boxes gets, in every
-//!   box that has it, the average of the candidate columns (over the union of functions; with
-//!   per-function weights this is exactly the average of the homogeneous columns w_A·M[A,j]).
-//!   Slots on the closure of a non-zone element are frozen: the zone grows until all zone
-//!   candidates agree there (to 1e-12; the extraction reports the largest disagreement it
-//!   saw, [`ExtractionStats::max_frozen_jump`], round-off).
+//!   is the extraction on the sub-box, which equals de Casteljau subdivision). With
+//!   [`ZoneSplit::Conforming`] until every face piece shared by two zone boxes is a whole
+//!   face of a box on both sides; with [`ZoneSplit::Nested`] (the default) only until every
+//!   such piece is a whole face of at least one side (one face inside the other: a hanging
+//!   face). Then every Bézier slot that is not a body slot, lies only on zone boxes and is not
+//!   constrained (below) gets, in every box that has it, the average of the candidate columns
+//!   (over the union of functions; with per-function weights this is exactly the average of
+//!   the homogeneous columns w_A·M[A,j]). Nested: a slot whose cell lies strictly inside a
+//!   cell of another zone box (the fine side of a hanging face) then gets that box's
+//!   polynomial restricted to it ([`super::nested`], "coarse side wins"). Slots on the
+//!   closure of a non-zone element are frozen: the zone grows until all zone candidates agree
+//!   there (to 1e-12; the extraction reports the largest disagreement it saw,
+//!   [`ExtractionStats::max_frozen_jump`], round-off).
 //!
-//! Result: every shared slot has one column, so every function and the geometry are C0 across
-//! every face of the zone; boxes outside the zone are Step-A boxes, untouched (C2 where the
-//! knot vectors are). Rational partition of unity holds exactly (w^b is the column sum).
+//! Result: every shared slot has one column and every fine face the coarse face's trace, so
+//! every function and the geometry are C0 across every face of the zone (nested: measured
+//! exactly on every face piece, [`ExtractionStats::max_zone_jump`]); boxes outside the zone are
+//! Step-A boxes, untouched (C2 where the knot vectors are). Rational partition of unity holds
+//! exactly (w^b is the column sum).
 
 use glam::DVec3;
 
@@ -33,6 +40,22 @@ use super::index::Views;
 use super::placement::{canonical, Chart};
 use super::xform::Xform;
 use super::TSplineTopology;
+
+/// How the reconciled zone's Bézier boxes are made C0 (Step C).
+#[derive(
+    Debug, Clone, Copy, Default, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize,
+)]
+#[serde(rename_all = "snake_case")]
+pub enum ZoneSplit {
+    /// Split the zone's boxes until every face piece shared by two zone boxes is a whole
+    /// face of both, then average shared slots (the split cascades along knot planes).
+    Conforming,
+    /// The default. Split only where two faces overlap without one containing the other; at a hanging
+    /// face the fine side's slots take the coarse side's trace (de Casteljau restriction of
+    /// its coefficients, "coarse side wins", [`super::nested`]), the rest is averaged.
+    #[default]
+    Nested,
+}
 
 /// One Bézier element of the extraction.
 #[derive(Debug, Clone, PartialEq)]
@@ -108,6 +131,16 @@ pub struct ExtractionStats {
     /// Largest |candidate − candidate| over frozen shared slots (round-off: the zone grows
     /// until the candidates agree there).
     pub max_frozen_jump: f64,
+    /// The zone's split ([`ZoneSplit`]).
+    pub zone_split: ZoneSplit,
+    /// Nested split: slots whose cell lies strictly inside a cell of another zone box (their
+    /// columns are the restriction of that box's polynomial).
+    pub n_constrained_slots: usize,
+    /// Nested split: rounds until the constrained columns settled.
+    pub constraint_rounds: usize,
+    /// Nested split: largest disagreement of any function's face coefficients between the
+    /// two sides of any face piece touching the zone, after Step C (round-off).
+    pub max_zone_jump: f64,
 }
 
 /// The extracted T-spline: Bézier elements grouped by T-mesh element.
@@ -277,12 +310,13 @@ fn zone_elements(
     topo: &TSplineTopology,
     views: &Views,
     max_bezier: usize,
+    split: ZoneSplit,
     progress: &dyn Progress,
 ) -> Result<(Vec<bool>, Vec<Vec<WorkBox>>), TSplineError> {
     let n = topo.placement.side();
     let mut zone = zone_seed(topo);
     loop {
-        let zboxes = zone_boxes(topo, &zone, max_bezier, progress)?;
+        let zboxes = zone_boxes(topo, &zone, max_bezier, split, progress)?;
         let ids: Vec<usize> = (0..zone.len()).filter(|&e| zone[e]).collect();
         progress.start("zone rows: zone elements", ids.len() as u64);
         let per = crate::par::map(&ids, |&e| -> Result<Vec<WorkBox>, TSplineError> {
@@ -304,7 +338,17 @@ fn zone_elements(
         for list in per {
             boxes.extend(list?);
         }
-        let (all, owners) = slot_refs(topo, views, &zone, n, &boxes);
+        let (mut all, owners) = slot_refs(topo, views, &zone, n, &boxes);
+        if split == ZoneSplit::Nested {
+            // Constrained slots take their master's trace: they are not candidates of the
+            // slot groups (a fine corner may sit where a coarse edge has an inner slot).
+            let cons = super::nested::constraints(topo, views, &zone, &boxes);
+            let mut is_con = vec![false; boxes.len() * N_TRICUBIC];
+            for c in &cons {
+                is_con[c.bx as usize * N_TRICUBIC + c.slot as usize] = true;
+            }
+            all.retain(|x| !is_con[x.1 as usize * N_TRICUBIC + x.2 as usize]);
+        }
         let mut grow: Vec<u32> = Vec::new();
         let mut scratch = SlotScratch::new(topo.nodes.len());
         for g in slot_groups(&all) {
@@ -357,8 +401,10 @@ fn zone_boxes(
     topo: &TSplineTopology,
     zone: &[bool],
     max_bezier: usize,
+    split: ZoneSplit,
     progress: &dyn Progress,
 ) -> Result<Vec<Vec<IntBox>>, TSplineError> {
+    let nested = split == ZoneSplit::Nested;
     let mut boxes: Vec<Vec<IntBox>> = (0..zone.len())
         .map(|e| {
             if zone[e] {
@@ -425,6 +471,11 @@ fn zone_boxes(
                         if !tang.clone().all(|k| p.0[k] < q.1[k] && q.0[k] < p.1[k]) {
                             continue;
                         }
+                        // Nested: q's face inside p's is the fine side of a hanging face
+                        // (its slots take p's trace), p is not cut.
+                        if nested && tang.clone().all(|k| p.0[k] <= q.0[k] && q.1[k] <= p.1[k]) {
+                            continue;
+                        }
                         for k in tang {
                             for v in [q.0[k], q.1[k]] {
                                 if p.0[k] < v && v < p.1[k] {
@@ -445,6 +496,15 @@ fn zone_boxes(
             for (i, j) in pairs_b {
                 let (pa, pb) = (boxes[a][i], boxes[b][j]);
                 let (blo, bhi) = f.xform.apply_box(pb.0, pb.1);
+                if nested {
+                    let tang = || (0..3).filter(|&k| k != f.axis as usize);
+                    // One face inside the other: a hanging face, no cut on either side.
+                    if tang().all(|k| pa.0[k] <= blo[k] && bhi[k] <= pa.1[k])
+                        || tang().all(|k| blo[k] <= pa.0[k] && pa.1[k] <= bhi[k])
+                    {
+                        continue;
+                    }
+                }
                 for k in (0..3).filter(|&k| k != f.axis as usize) {
                     for v in [blo[k], bhi[k]] {
                         if pa.0[k] < v && v < pa.1[k] {
@@ -530,11 +590,11 @@ fn face_pairs_mixed(
 }
 
 /// A Bézier box under construction: element, box, sparse rows.
-struct WorkBox {
-    element: u32,
-    lo: [i64; 3],
-    hi: [i64; 3],
-    rows: Vec<(u32, [f64; N_TRICUBIC])>,
+pub(crate) struct WorkBox {
+    pub element: u32,
+    pub lo: [i64; 3],
+    pub hi: [i64; 3],
+    pub rows: Vec<(u32, [f64; N_TRICUBIC])>,
 }
 
 /// One candidate slot: (canonical chart index, location ×3 units), Bézier box, slot index,
@@ -676,7 +736,7 @@ impl SlotScratch {
 }
 
 /// Whether slot index `i` (0..64) is a body slot (all three indices in {1, 2}).
-fn is_body(i: usize) -> bool {
+pub(crate) fn is_body(i: usize) -> bool {
     [i % 4, (i / 4) % 4, i / 16]
         .iter()
         .all(|&c| c == 1 || c == 2)
@@ -718,6 +778,26 @@ pub fn extract_with_progress(
     max_bezier: usize,
     progress: &dyn Progress,
 ) -> Result<Extraction, TSplineError> {
+    extract_with(
+        topo,
+        control,
+        weights,
+        max_bezier,
+        ZoneSplit::default(),
+        progress,
+    )
+}
+
+/// [`extract_with_progress`] with the zone's split chosen ([`ZoneSplit`]; the others use
+/// the default, [`ZoneSplit::Nested`]).
+pub fn extract_with(
+    topo: &TSplineTopology,
+    control: &[DVec3],
+    weights: &[f64],
+    max_bezier: usize,
+    split: ZoneSplit,
+    progress: &dyn Progress,
+) -> Result<Extraction, TSplineError> {
     if control.len() != topo.nodes.len() || weights.len() != topo.nodes.len() {
         return Err(TSplineError::ControlCount {
             nodes: topo.nodes.len(),
@@ -728,7 +808,7 @@ pub fn extract_with_progress(
     let els = topo.placement.elements();
     let n = topo.placement.side();
     let views = Views::new(&topo.placement);
-    let (zone, mut zone_work) = zone_elements(topo, &views, max_bezier, progress)?;
+    let (zone, mut zone_work) = zone_elements(topo, &views, max_bezier, split, progress)?;
     let n_step_a_boxes: usize = topo.bezier.iter().map(Vec::len).sum();
     // Step A outside the zone, parallel over T-mesh elements (the zone's conformingly split
     // boxes and their rows come from `zone_elements`).
@@ -767,6 +847,7 @@ pub fn extract_with_progress(
         n_step_a_boxes,
         n_zone_elements: zone.iter().filter(|&&z| z).count(),
         n_reconciled: boxes.iter().filter(|b| zone[b.element as usize]).count(),
+        zone_split: split,
         ..ExtractionStats::default()
     };
     reconcile(topo, &views, &zone, n, &mut boxes, &mut stats)?;
@@ -827,7 +908,29 @@ fn reconcile(
     boxes: &mut [WorkBox],
     stats: &mut ExtractionStats,
 ) -> Result<(), TSplineError> {
-    let (all, _) = slot_refs(topo, views, zone, n, boxes);
+    let (mut all, _) = slot_refs(topo, views, zone, n, boxes);
+    let nested = stats.zone_split == ZoneSplit::Nested;
+    // Nested split: the constrained slots, and which of them are frozen (on a non-zone
+    // element: they keep their Step-A column).
+    let mut cons = Vec::new();
+    let mut cons_frozen = Vec::new();
+    if nested {
+        cons = super::nested::constraints(topo, views, zone, boxes);
+        let mut is_con = vec![false; boxes.len() * N_TRICUBIC];
+        for c in &cons {
+            is_con[c.bx as usize * N_TRICUBIC + c.slot as usize] = true;
+        }
+        let mut frozen_at = vec![false; boxes.len() * N_TRICUBIC];
+        for x in &all {
+            frozen_at[x.1 as usize * N_TRICUBIC + x.2 as usize] = x.3;
+        }
+        cons_frozen = cons
+            .iter()
+            .map(|c| frozen_at[c.bx as usize * N_TRICUBIC + c.slot as usize])
+            .collect();
+        all.retain(|x| !is_con[x.1 as usize * N_TRICUBIC + x.2 as usize]);
+        stats.n_constrained_slots = cons.len();
+    }
     let groups: Vec<(usize, usize)> = slot_groups(&all);
     let frozen = |g: &(usize, usize)| all[g.0..g.1].iter().any(|x| x.3);
     // Groups whose candidates already agree are left alone (averaging them is the identity up
@@ -940,8 +1043,21 @@ fn reconcile(
             }
         }
     }
-    check_zone_conforming(topo, boxes, zone)
+    if !nested {
+        return check_zone_conforming(topo, boxes, zone);
+    }
+    stats.constraint_rounds = super::nested::resolve(boxes, &cons, &cons_frozen)?;
+    let (jump, a, b) = super::nested::zone_gap(topo, boxes, zone);
+    stats.max_zone_jump = jump;
+    if jump > ZONE_GAP_TOL {
+        return Err(TSplineError::ZoneGap { a, b, jump });
+    }
+    Ok(())
 }
+
+/// Largest face-coefficient disagreement (operator units) the nested reconciliation accepts
+/// on a face piece: round-off of the restrictions.
+const ZONE_GAP_TOL: f64 = 1e-12;
 
 /// Candidate columns of one slot group that differ by at most this much (operator units,
 /// entries ≤ 1) already agree: the same polynomial computed from different boxes and knot
@@ -1011,7 +1127,7 @@ fn check_zone_conforming(
 
 /// Pairs of boxes (of the two elements of T-mesh face `f`) sharing a piece of it, with the
 /// piece in `f.elements[0]`'s frame.
-fn face_pairs(
+pub(crate) fn face_pairs(
     f: &super::ien::InteriorFace,
     side0: &[usize],
     side1: &[usize],
@@ -1061,6 +1177,31 @@ fn face_pairs(
     out
 }
 
+/// The face piece of positive area two boxes of one frame share, if any: (normal axis, lo,
+/// hi; `lo[axis] == hi[axis]`).
+pub(crate) fn shared_piece(p: IntBox, q: IntBox) -> Option<(usize, [i64; 3], [i64; 3])> {
+    for a in 0..3 {
+        let plane = if p.1[a] == q.0[a] {
+            p.1[a]
+        } else if q.1[a] == p.0[a] {
+            p.0[a]
+        } else {
+            continue;
+        };
+        let (mut lo, mut hi) = ([plane; 3], [plane; 3]);
+        let mut ok = true;
+        for k in (0..3).filter(|&k| k != a) {
+            lo[k] = p.0[k].max(q.0[k]);
+            hi[k] = p.1[k].min(q.1[k]);
+            ok &= lo[k] < hi[k];
+        }
+        if ok {
+            return Some((a, lo, hi));
+        }
+    }
+    None
+}
+
 /// Every face piece of positive area shared by two Bézier elements: inside one T-mesh element
 /// and across every interior T-mesh face (through its frame map). In parallel, deterministic
 /// order (T-mesh elements, then T-mesh faces).
@@ -1071,31 +1212,14 @@ pub fn bezier_faces(topo: &TSplineTopology, ext: &Extraction) -> Vec<BezierFace>
         for i in range.clone() {
             for j in (i + 1)..range.end {
                 let (p, q) = (&ext.elements[i], &ext.elements[j]);
-                for a in 0..3 {
-                    let plane = if p.hi[a] == q.lo[a] {
-                        p.hi[a]
-                    } else if q.hi[a] == p.lo[a] {
-                        p.lo[a]
-                    } else {
-                        continue;
-                    };
-                    let mut lo = [plane; 3];
-                    let mut hi = [plane; 3];
-                    let mut ok = true;
-                    for k in (0..3).filter(|&k| k != a) {
-                        lo[k] = p.lo[k].max(q.lo[k]);
-                        hi[k] = p.hi[k].min(q.hi[k]);
-                        ok &= lo[k] < hi[k];
-                    }
-                    if ok {
-                        out.push(BezierFace {
-                            elements: [i as u32, j as u32],
-                            xform: Xform::IDENTITY,
-                            axis: a as u8,
-                            lo,
-                            hi,
-                        });
-                    }
+                if let Some((a, lo, hi)) = shared_piece((p.lo, p.hi), (q.lo, q.hi)) {
+                    out.push(BezierFace {
+                        elements: [i as u32, j as u32],
+                        xform: Xform::IDENTITY,
+                        axis: a as u8,
+                        lo,
+                        hi,
+                    });
                 }
             }
         }

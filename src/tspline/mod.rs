@@ -34,6 +34,7 @@ mod extract;
 mod ien;
 mod index;
 mod knots;
+mod nested;
 mod nodes;
 mod placement;
 mod xform;
@@ -44,8 +45,9 @@ pub use conflicts::{
 };
 pub use error::TSplineError;
 pub use extract::{
-    apply_xform, bernstein64, bezier_faces, extract, extract_with_progress, node_sources,
-    polynomial_jet, BezierElement, BezierFace, Extraction, ExtractionStats, NodeSource,
+    apply_xform, bernstein64, bezier_faces, extract, extract_with, extract_with_progress,
+    node_sources, polynomial_jet, BezierElement, BezierFace, Extraction, ExtractionStats,
+    NodeSource, ZoneSplit,
 };
 pub use ien::{HolonomyFlag, IenEntry, InteriorFace, STOP_HOPS};
 pub use knots::KnotIntervals;
