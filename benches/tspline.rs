@@ -115,6 +115,27 @@ fn extract_bezier(bencher: divan::Bencher) {
     });
 }
 
+/// [`extract_bezier`] with the conforming split of the zone (the scheme before the nested
+/// default).
+#[divan::bench(sample_count = 3, sample_size = 1)]
+fn extract_bezier_conforming(bencher: divan::Bencher) {
+    use tsolid::tspline::{extract_with, ZoneSplit};
+    let (topo, control, weights, _) = sphere_spline();
+    let run = |topo: &TSplineTopology| {
+        extract_with(
+            topo,
+            &control,
+            &weights,
+            usize::MAX,
+            ZoneSplit::Conforming,
+            &tsolid::progress::NoProgress,
+        )
+        .expect("extract")
+    };
+    eprintln!("{:?}", run(&topo).stats);
+    bencher.bench(|| run(divan::black_box(&topo)));
+}
+
 /// The global untangling of the spline's control points ([`tsolid::bezier::untangle`]) on
 /// the extracted sphere octree with every interior control point displaced by a
 /// deterministic ±1.5 of the finest element size (692 of the 15,208 Bézier elements fold):

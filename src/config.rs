@@ -71,9 +71,9 @@ pub struct Config {
 #[serde(deny_unknown_fields)]
 pub struct SplineConfig {
     /// Run the T-spline construction and Bézier extraction (`--set spline.enabled=true`).
-    /// Default `false` while they are experimental: on the bundled bunny they take about a
-    /// minute and produce ~100,000 Bézier elements (the zone's conforming split cascades),
-    /// and `tspline.iga` reaches hundreds of MB (see README "Status"). When
+    /// Default `false` while they are experimental: on the bundled bunny they take about
+    /// 8 minutes on 2 threads, produce 24,785 Bézier elements and a 0.9 GB `tspline.iga`,
+    /// and its spline still has inverted elements (see README "Status"). When
     /// `false` the three stages run, record a `spline_disabled` diagnostic and clear their
     /// data.
     pub enabled: bool,
@@ -131,14 +131,14 @@ pub struct SplineConfig {
     pub fit_vertex_weight: f64,
     /// Budget of Bézier elements (`extract_bezier`): the extraction stops with a named error
     /// ([`crate::tspline::TSplineError::TooManyBezier`]) as soon as the Step-A boxes and the
-    /// conforming split of the irregular zone reach more, before their operators are built.
+    /// split of the irregular zone reach more, before their operators are built.
     /// Each Bézier element costs about 60 operator rows of 64 coefficients in memory and in
     /// `tspline.iga`, and every later step of the spline (fitting, optimisation, certificate)
-    /// is linear in the count. Default 120,000: the bundled bunny's 102,678 fit (peak RSS
-    /// 20.6 GB on a 23 GB machine at the stop-21 build), while cheburashka (≥ 152,000: its
-    /// zone alone splits into 142,256) and nefertiti (≥ 125,000; zone 119,782) stop with this
-    /// error at the start of the extraction instead of running for more than 25 minutes
-    /// (README "Status"). Range 1–10⁹.
+    /// is linear in the count. Default 120,000. With the nested split (default) the largest
+    /// models measured need 38,394 (cheburashka) and 34,777 (nefertiti) and the bundled bunny
+    /// 24,785; with `zone_split = conforming` the bunny needs 102,678 (peak RSS 15.6 GB) and
+    /// cheburashka (≥ 152,000) and nefertiti (≥ 125,000) stop with this error at the start of
+    /// the extraction instead of running for more than 25 minutes. Range 1–10⁹.
     #[serde(default = "default_max_bezier_elements")]
     pub max_bezier_elements: u64,
     /// How the irregular zone is made C0 (`extract_bezier`): `nested` (default) splits the

@@ -151,7 +151,7 @@ impl StageError {
                 // The optimiser cannot untangle the T-mesh of this shape's cube map (sword,
                 // armadillo): the input is beyond what the method resolves at this config.
                 | StageError::Quality(crate::quality::QualityError::TmeshInverted { .. })
-                // The irregular zone's conforming split of this T-mesh is beyond the
+                // The irregular zone's split of this T-mesh is beyond the
                 // configured budget (like the octree's element budget).
                 | StageError::Tspline(crate::tspline::TSplineError::TooManyBezier { .. })
                 // The control-point optimisation cannot unfold this spline (as with the

@@ -138,8 +138,7 @@ pub enum TSplineError {
         rounds: usize,
     },
     /// The Bézier elements reach the budget (`spline.max_bezier_elements`) before their
-    /// operators are built: the Step-A boxes plus the conforming split of the irregular zone
-    /// so far.
+    /// operators are built: the Step-A boxes plus the split of the irregular zone so far.
     #[error(
         "the Bézier extraction needs at least {at_least} Bézier elements ({step_a} Step-A boxes; the irregular zone's {zone_elements} of {elements} T-mesh elements split into {zone_boxes} so far), more than spline.max_bezier_elements = {max} (about 60 operator rows of 64 coefficients each): raise spline.max_bezier_elements, or coarsen the T-mesh (--eps, --max-level)"
     )]

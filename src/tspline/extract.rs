@@ -50,9 +50,10 @@ pub enum ZoneSplit {
     /// Split the zone's boxes until every face piece shared by two zone boxes is a whole
     /// face of both, then average shared slots (the split cascades along knot planes).
     Conforming,
-    /// The default. Split only where two faces overlap without one containing the other; at a hanging
-    /// face the fine side's slots take the coarse side's trace (de Casteljau restriction of
-    /// its coefficients, "coarse side wins", [`super::nested`]), the rest is averaged.
+    /// The default. Split only where two faces overlap without one containing the other; at
+    /// a hanging face the fine side's slots take the coarse side's trace (de Casteljau
+    /// restriction of its coefficients, "coarse side wins", [`super::nested`]), the rest is
+    /// averaged.
     #[default]
     Nested,
 }
