@@ -138,7 +138,7 @@ fn extract_bezier_conforming(bencher: divan::Bencher) {
 
 /// The global untangling of the spline's control points ([`tsolid::bezier::untangle`]) on
 /// the extracted sphere octree with every interior control point displaced by a
-/// deterministic ±1.5 of the finest element size (692 of the 15,208 Bézier elements fold):
+/// deterministic ±1.5 of the finest element size (692 of the 13,856 Bézier elements fold):
 /// continuation rounds of 10 L-BFGS iterations over every element (the first untangles all).
 #[divan::bench(sample_count = 3, sample_size = 1)]
 fn untangle_spline(bencher: divan::Bencher) {
