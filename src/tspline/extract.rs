@@ -305,15 +305,17 @@ const FROZEN_TOL: f64 = 1e-12;
 /// along its boundary, where every way around agrees, stay outside: the zone follows the
 /// disagreement, not the closure of the conflicting faces.
 ///
-/// Returns the zone and, per T-mesh element, its zone boxes with their Step-A rows (empty for
-/// elements outside the zone).
+/// Returns the zone; per T-mesh element, its zone boxes with their Step-A rows (empty for
+/// elements outside the zone); and, for the nested split, the constrained slots of the last
+/// round, with box indices into those lists concatenated in element order.
+#[allow(clippy::type_complexity)]
 fn zone_elements(
     topo: &TSplineTopology,
     views: &Views,
     max_bezier: usize,
     split: ZoneSplit,
     progress: &dyn Progress,
-) -> Result<(Vec<bool>, Vec<Vec<WorkBox>>), TSplineError> {
+) -> Result<(Vec<bool>, Vec<Vec<WorkBox>>, Vec<super::nested::Constraint>), TSplineError> {
     let n = topo.placement.side();
     let mut zone = zone_seed(topo);
     loop {
@@ -340,14 +342,12 @@ fn zone_elements(
             boxes.extend(list?);
         }
         let (mut all, owners) = slot_refs(topo, views, &zone, n, &boxes);
+        let mut cons = Vec::new();
         if split == ZoneSplit::Nested {
             // Constrained slots take their master's trace: they are not candidates of the
             // slot groups (a fine corner may sit where a coarse edge has an inner slot).
-            let cons = super::nested::constraints(topo, views, &zone, &boxes);
-            let mut is_con = vec![false; boxes.len() * N_TRICUBIC];
-            for c in &cons {
-                is_con[c.bx as usize * N_TRICUBIC + c.slot as usize] = true;
-            }
+            cons = super::nested::constraints(topo, views, &zone, &boxes);
+            let is_con = super::nested::constrained_mask(&cons, boxes.len());
             all.retain(|x| !is_con[x.1 as usize * N_TRICUBIC + x.2 as usize]);
         }
         let mut grow: Vec<u32> = Vec::new();
@@ -379,7 +379,7 @@ fn zone_elements(
             for b in boxes {
                 per_elem[b.element as usize].push(b);
             }
-            return Ok((zone, per_elem));
+            return Ok((zone, per_elem, cons));
         }
         for e in grow {
             zone[e as usize] = true;
@@ -809,7 +809,7 @@ pub fn extract_with(
     let els = topo.placement.elements();
     let n = topo.placement.side();
     let views = Views::new(&topo.placement);
-    let (zone, mut zone_work) = zone_elements(topo, &views, max_bezier, split, progress)?;
+    let (zone, mut zone_work, mut cons) = zone_elements(topo, &views, max_bezier, split, progress)?;
     let n_step_a_boxes: usize = topo.bezier.iter().map(Vec::len).sum();
     // Step A outside the zone, parallel over T-mesh elements (the zone's conformingly split
     // boxes and their rows come from `zone_elements`).
@@ -834,9 +834,12 @@ pub fn extract_with(
     progress.finish();
     let mut boxes: Vec<WorkBox> = Vec::new();
     let mut first = Vec::with_capacity(els.len() + 1);
+    // Where each zone box of `zone_elements` (zone elements in order) lands here.
+    let mut zone_index: Vec<u32> = Vec::new();
     for (e, list) in per_elem.into_iter().enumerate() {
         first.push(boxes.len());
         if zone[e] {
+            zone_index.extend((0..zone_work[e].len()).map(|k| (boxes.len() + k) as u32));
             boxes.append(&mut zone_work[e]);
         } else {
             boxes.extend(list?);
@@ -851,7 +854,11 @@ pub fn extract_with(
         zone_split: split,
         ..ExtractionStats::default()
     };
-    reconcile(topo, &views, &zone, n, &mut boxes, &mut stats)?;
+    for c in &mut cons {
+        c.bx = zone_index[c.bx as usize];
+        c.master = zone_index[c.master as usize];
+    }
+    reconcile(topo, &views, &zone, n, &mut boxes, cons, &mut stats)?;
     // Rational Bézier form, parallel over Bézier elements.
     progress.start("rational Bézier form: Bézier elements", boxes.len() as u64);
     // Each box's rows become its operator and are dropped at once (the rows and the
@@ -907,20 +914,16 @@ fn reconcile(
     zone: &[bool],
     n: i64,
     boxes: &mut [WorkBox],
+    cons: Vec<super::nested::Constraint>,
     stats: &mut ExtractionStats,
 ) -> Result<(), TSplineError> {
     let (mut all, _) = slot_refs(topo, views, zone, n, boxes);
     let nested = stats.zone_split == ZoneSplit::Nested;
-    // Nested split: the constrained slots, and which of them are frozen (on a non-zone
-    // element: they keep their Step-A column).
-    let mut cons = Vec::new();
+    // Nested split: the constrained slots (found by `zone_elements` on these boxes), and
+    // which of them are frozen (on a non-zone element: they keep their Step-A column).
     let mut cons_frozen = Vec::new();
     if nested {
-        cons = super::nested::constraints(topo, views, zone, boxes);
-        let mut is_con = vec![false; boxes.len() * N_TRICUBIC];
-        for c in &cons {
-            is_con[c.bx as usize * N_TRICUBIC + c.slot as usize] = true;
-        }
+        let is_con = super::nested::constrained_mask(&cons, boxes.len());
         let mut frozen_at = vec![false; boxes.len() * N_TRICUBIC];
         for x in &all {
             frozen_at[x.1 as usize * N_TRICUBIC + x.2 as usize] = x.3;
@@ -1072,26 +1075,37 @@ fn column_spread(group: &[SlotRef], boxes: &[WorkBox]) -> f64 {
         .split_first()
         .expect("invariant: groups have ≥ 2 members");
     let (r0, j0) = (&boxes[first.1 as usize].rows, first.2 as usize);
-    let mut d = 0.0f64;
-    for x in rest {
+    rest.iter().fold(0.0f64, |d, x| {
         let (r1, j1) = (&boxes[x.1 as usize].rows, x.2 as usize);
-        let (mut i, mut k) = (0, 0);
-        while i < r0.len() || k < r1.len() {
-            let a0 = r0.get(i).map_or(u32::MAX, |r| r.0);
-            let a1 = r1.get(k).map_or(u32::MAX, |r| r.0);
-            let diff = if a0 < a1 {
-                i += 1;
-                r0[i - 1].1[j0]
-            } else if a1 < a0 {
-                k += 1;
-                r1[k - 1].1[j1]
-            } else {
-                i += 1;
-                k += 1;
-                r0[i - 1].1[j0] - r1[k - 1].1[j1]
-            };
-            d = d.max(diff.abs());
-        }
+        d.max(max_row_difference(r0, r1, |r| r[j0], |r| r[j1]))
+    })
+}
+
+/// Largest |v0(row of A on side 0) − v1(row of A on side 1)| over the functions A of two
+/// row lists sorted by function id (a function missing from one side counts as 0 there).
+pub(crate) fn max_row_difference(
+    r0: &[(u32, [f64; N_TRICUBIC])],
+    r1: &[(u32, [f64; N_TRICUBIC])],
+    v0: impl Fn(&[f64; N_TRICUBIC]) -> f64,
+    v1: impl Fn(&[f64; N_TRICUBIC]) -> f64,
+) -> f64 {
+    let (mut i, mut k) = (0, 0);
+    let mut d = 0.0f64;
+    while i < r0.len() || k < r1.len() {
+        let a0 = r0.get(i).map_or(u32::MAX, |r| r.0);
+        let a1 = r1.get(k).map_or(u32::MAX, |r| r.0);
+        let diff = if a0 < a1 {
+            i += 1;
+            v0(&r0[i - 1].1)
+        } else if a1 < a0 {
+            k += 1;
+            v1(&r1[k - 1].1)
+        } else {
+            i += 1;
+            k += 1;
+            v0(&r0[i - 1].1) - v1(&r1[k - 1].1)
+        };
+        d = d.max(diff.abs());
     }
     d
 }

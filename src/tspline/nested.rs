@@ -22,7 +22,7 @@
 //! round-off.
 
 use super::error::TSplineError;
-use super::extract::{is_body, shared_piece, WorkBox};
+use super::extract::{is_body, max_row_difference, shared_piece, WorkBox};
 use super::index::Views;
 use super::xform::Xform;
 use super::TSplineTopology;
@@ -221,6 +221,15 @@ pub(crate) fn constraints(
     all
 }
 
+/// Per (box, slot), indexed `box · 64 + slot`: whether the slot is constrained.
+pub(crate) fn constrained_mask(cons: &[Constraint], n_boxes: usize) -> Vec<bool> {
+    let mut mask = vec![false; n_boxes * 64];
+    for c in cons {
+        mask[c.bx as usize * 64 + c.slot as usize] = true;
+    }
+    mask
+}
+
 /// Rounds of [`resolve`] at most before it gives up (a chain of masters longer than this, or
 /// a cycle).
 const MAX_ROUNDS: usize = 64;
@@ -337,23 +346,12 @@ pub(crate) fn zone_gap(
                 let args = slot_args(lo, hi, idx);
                 blossom_stencil(p.lo, p.hi, &Xform::IDENTITY, args, &mut s0);
                 blossom_stencil(q.lo, q.hi, &xf, args, &mut s1);
-                let (mut r, mut k) = (0, 0);
-                while r < p.rows.len() || k < q.rows.len() {
-                    let a0 = p.rows.get(r).map_or(u32::MAX, |x| x.0);
-                    let a1 = q.rows.get(k).map_or(u32::MAX, |x| x.0);
-                    let diff = if a0 < a1 {
-                        r += 1;
-                        apply_stencil(&p.rows[r - 1].1, &s0)
-                    } else if a1 < a0 {
-                        k += 1;
-                        apply_stencil(&q.rows[k - 1].1, &s1)
-                    } else {
-                        r += 1;
-                        k += 1;
-                        apply_stencil(&p.rows[r - 1].1, &s0) - apply_stencil(&q.rows[k - 1].1, &s1)
-                    };
-                    d = d.max(diff.abs());
-                }
+                d = d.max(max_row_difference(
+                    &p.rows,
+                    &q.rows,
+                    |r| apply_stencil(r, &s0),
+                    |r| apply_stencil(r, &s1),
+                ));
             }
         }
         d
