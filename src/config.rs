@@ -532,6 +532,14 @@ pub struct RefineConfig {
     /// Refinement stops with an error instead of producing more elements. Default 10⁶
     /// (≈ 1 GB of T-mesh entities).
     pub max_elements: u64,
+    /// Thickness criterion (beyond the paper; default 0 = off): a boundary element is also
+    /// split while the physical size of one of its boundary faces (the longer diagonal of
+    /// its projected corners) exceeds `thickness_ratio` × the solid's local thickness under
+    /// it (the least, over the face's corners and centre, of the distance along the inward
+    /// normal to the opposite wall: `octree::thickness`) and 2 ε · diagonal. Thin parts (the
+    /// bunny's ears) get elements small against their thickness. Range [0, 100].
+    #[serde(default)]
+    pub thickness_ratio: f64,
 }
 
 impl RefineConfig {
@@ -542,6 +550,7 @@ impl RefineConfig {
             min_level: 0,
             max_level: 20,
             max_elements: 1_000_000,
+            thickness_ratio: 0.0,
         }
     }
 
@@ -552,6 +561,13 @@ impl RefineConfig {
             1e-9,
             1.0,
             "0 < eps ≤ 1 (relative to the bbox diagonal)",
+        )?;
+        check_range(
+            "refine.thickness_ratio",
+            self.thickness_ratio,
+            0.0,
+            100.0,
+            "0 ≤ thickness_ratio ≤ 100 (0: off)",
         )?;
         check_range(
             "refine.max_level",

@@ -1,7 +1,7 @@
 //! Adaptive strongly balanced octree subdivision of the unit cube (paper §3.2, Fig. 6;
 //! tspline-theory.md A.1) and the T-mesh entities.
 //!
-//! Reads: `SURFACE_MAP`, config `refine`. Writes: `TMESH` (all node, element, face and edge
+//! Reads: `SURFACE_MAP`, `INPUT_MESH` (for the optional thickness criterion), config `refine`. Writes: `TMESH` (all node, element, face and edge
 //! entities and resource `octree_index`), `NODE_PHYS` (initialised to the parametric
 //! coordinates; `project_boundary` and `relocate_interior` set them), `NODE_KIND`.
 //!
@@ -10,6 +10,9 @@
 //! measure of `octree::surface_error`; the face's corners are projected through the map, so
 //! the decision needs no relocated interior nodes and the paper's subdivide/project/relocate
 //! loop collapses into this stage followed by one projection and one relocation pass).
+//! With `refine.thickness_ratio` > 0 a boundary element is also split while a boundary face
+//! is larger than that ratio × the solid's local thickness under it (`octree::thickness`)
+//! and than 2 ε · diagonal.
 //! Strong 2:1 balance over the 26-neighbourhood is restored after every pass. Guards: no
 //! element beyond `refine.max_level` (faces still above ε become a `refine_level_cap`
 //! diagnostic) and no more than `refine.max_elements` elements (`OctreeError::TooManyElements`).
@@ -32,8 +35,9 @@ use crate::components::{
 };
 use crate::config::Config;
 use crate::error::StageError;
-use crate::octree::refine::adaptive_refine_with_progress;
+use crate::octree::refine::refine_with;
 use crate::octree::surface_error::SampleIndex;
+use crate::octree::thickness::Thickness;
 use crate::octree::{OctreeError, Topology};
 use crate::resources::{CubeSurfaceMap, OctreeIndex, RefinementSummary};
 use crate::stage::{Ctx, Diagnostic, StageDesc, StageId, StageKind, StageReport};
@@ -42,7 +46,7 @@ use crate::stage::{Ctx, Diagnostic, StageDesc, StageId, StageKind, StageReport};
 pub const DESC: StageDesc = StageDesc {
     id: StageId::SubdivideOctree,
     kind: StageKind::Structural,
-    reads: Data::SURFACE_MAP,
+    reads: Data::SURFACE_MAP.union(Data::INPUT_MESH),
     writes: Data::TMESH.union(Data::NODE_PHYS).union(Data::NODE_KIND),
     summary: "adaptive strongly balanced octree of the unit cube; T-mesh entities",
     config_changed: |a: &Config, b: &Config| a.refine != b.refine,
@@ -74,8 +78,17 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
         .ok_or(OctreeError::NoSurfaceMap)?;
     let diagonal = sample_diagonal(map.as_ref())?;
     let samples = SampleIndex::new(map.samples());
-    let outcome =
-        adaptive_refine_with_progress(map.as_ref(), &samples, config, diagonal, ctx.progress)?;
+    let mesh = &ctx.res.input_mesh;
+    let thickness =
+        (config.thickness_ratio > 0.0).then(|| Thickness::new(&mesh.positions, &mesh.triangles));
+    let outcome = refine_with(
+        map.as_ref(),
+        &samples,
+        thickness.as_ref(),
+        config,
+        diagonal,
+        ctx.progress,
+    )?;
     let topo = Topology::build(&outcome.tree);
 
     let world = &mut *ctx.world;

@@ -14,7 +14,7 @@ const ALWAYS_BAD: [&str; 11] = [
 ];
 
 /// Further bad values per key (range ends, types); every numeric key must be listed.
-const BAD: [(&str, &[&str]); 46] = [
+const BAD: [(&str, &[&str]); 47] = [
     ("untangle.max_rounds", &["10001", "1.5"]),
     ("untangle.iterations", &["0", "100001"]),
     ("untangle.theta", &["1", "1.5"]),
@@ -70,6 +70,10 @@ const BAD: [(&str, &[&str]); 46] = [
     ("refine.min_level", &["21", "30", "255", "256", "2.5"]),
     ("refine.max_level", &["21", "30", "64", "255", "256", "3.5"]),
     ("refine.max_elements", &["0", "1.5", "18446744073709551616"]),
+    (
+        "refine.thickness_ratio",
+        &["-0.5", "-1e-300", "100.5", "1e9", "nan", "inf"],
+    ),
 ];
 
 /// Every `section.key` whose default is a number.
@@ -130,7 +134,7 @@ fn every_numeric_key_rejects_absurd_values_naming_the_parameter() {
 #[test]
 fn validate_rejects_non_finite_and_out_of_range_fields() {
     type Edit = fn(&mut Config);
-    let cases: [(&str, Edit); 11] = [
+    let cases: [(&str, Edit); 12] = [
         ("refine.eps", |c| c.refine.eps = f64::NAN),
         ("refine.eps", |c| c.refine.eps = f64::INFINITY),
         ("refine.eps", |c| c.refine.eps = f64::NEG_INFINITY),
@@ -142,6 +146,9 @@ fn validate_rejects_non_finite_and_out_of_range_fields() {
             c.refine.max_level = 4;
         }),
         ("refine.max_elements", |c| c.refine.max_elements = 0),
+        ("refine.thickness_ratio", |c| {
+            c.refine.thickness_ratio = f64::NAN
+        }),
         ("curves.max_refinement_rounds", |c| {
             c.curves.max_refinement_rounds = u32::MAX
         }),

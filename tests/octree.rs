@@ -648,3 +648,65 @@ fn real_meshes_large_default_eps() {
         check_real(rel, None);
     }
 }
+
+/// The thickness criterion (`refine.thickness_ratio`) on the bunny, whose ears are about 2 %
+/// of its diagonal thick: the T-mesh keeps every invariant, has more elements than at the
+/// plain ε criterion, and no boundary face below the level cap is larger than the ratio × the
+/// local thickness at its corners and centre (unless within 2 ε · diagonal).
+#[test]
+fn the_thickness_criterion_refines_thin_parts_until_it_holds() {
+    let rel = "paper/bunny_4833.obj";
+    let run = |ratio: f64| {
+        let mut config = Config::paper_defaults();
+        config.refine.thickness_ratio = ratio;
+        let mut engine = Engine::new(common::load(rel), config).expect("valid config");
+        engine
+            .run_until(StageId::MeasureError)
+            .unwrap_or_else(|e| panic!("{rel}: {e}"));
+        engine
+    };
+    let plain = run(0.0);
+    let ratio = 1.0;
+    let thick = run(ratio);
+    let map = thick
+        .resources()
+        .surface_map
+        .clone()
+        .expect("map_patches wrote the map");
+    check_tmesh(&thick, map.as_ref());
+    let (n_plain, n_thick) = (leaves(&plain).len(), leaves(&thick).len());
+    assert!(n_thick > n_plain, "{n_thick} vs {n_plain} leaves");
+    let mesh = &thick.resources().input_mesh;
+    let thickness = tsolid::octree::thickness::Thickness::new(&mesh.positions, &mesh.triangles);
+    let floor = 2.0 * thick.config().refine.eps * mesh.diagonal();
+    let mut checked = 0;
+    let mut thin_faces = 0;
+    for leaf in leaves(&thick) {
+        for f in tsolid::octree::refine::leaf_boundary_faces(leaf) {
+            let square = tsolid::octree::refine::leaf_square(leaf, f);
+            let c = tsolid::octree::refine::projected_corners(map.as_ref(), square);
+            let size = (c[0] - c[2]).length().max((c[1] - c[3]).length());
+            let centre = map.surface_point(square.cube_point(0.5, 0.5));
+            let least = c
+                .iter()
+                .chain([&centre])
+                .map(|&p| thickness.at(p))
+                .fold(f64::INFINITY, f64::min);
+            assert!(least > 0.0, "{leaf:?} {f:?}: thickness {least}");
+            if least < 0.05 * mesh.diagonal() {
+                thin_faces += 1;
+            }
+            if size > floor && leaf.level < thick.config().refine.max_level {
+                assert!(
+                    size <= ratio * least,
+                    "{leaf:?} {f:?}: size {size} > {ratio} x thickness {least}"
+                );
+            }
+            checked += 1;
+        }
+    }
+    assert!(
+        checked > 1000 && thin_faces > 0,
+        "{checked} faces, {thin_faces} thin"
+    );
+}

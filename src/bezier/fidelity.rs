@@ -189,6 +189,31 @@ impl<'a> TriangleGrid<'a> {
         })
     }
 
+    /// The grid's minimum corner.
+    pub(crate) fn lo(&self) -> DVec3 {
+        self.lo
+    }
+
+    /// The cells' edge length.
+    pub(crate) fn cell_size(&self) -> f64 {
+        self.h
+    }
+
+    /// Cells per axis.
+    pub(crate) fn dims(&self) -> [usize; 3] {
+        self.dims
+    }
+
+    /// The cell holding `p` (clamped to the grid).
+    pub(crate) fn cell_index(&self, p: DVec3) -> [usize; 3] {
+        self.cell_of(p)
+    }
+
+    /// The triangles whose bounding box meets `cell`.
+    pub(crate) fn cell_triangles(&self, cell: [usize; 3]) -> &[u32] {
+        &self.cells[cell[0] + self.dims[0] * (cell[1] + self.dims[1] * cell[2])]
+    }
+
     /// Distance from `p` to the nearest triangle.
     fn distance(&self, p: DVec3) -> f64 {
         self.nearest(p).0

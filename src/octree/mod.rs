@@ -3,12 +3,14 @@
 //! No hecs here: [`key`] (dyadic cell keys and Morton codes), [`tree`] (the leaf set,
 //! refinement and strong 2:1 balance over the 26-neighbourhood), [`topology`] (leaves →
 //! nodes, faces, edges, hanging nodes and node kinds), [`surface_error`] (the two-sided
-//! boundary-face distance) and [`relocate`] (physical coordinates of interior nodes).
+//! boundary-face distance), [`thickness`] (the solid's local thickness for the optional
+//! thickness criterion) and [`relocate`] (physical coordinates of interior nodes).
 
 pub mod key;
 pub mod refine;
 pub mod relocate;
 pub mod surface_error;
+pub mod thickness;
 pub mod topology;
 pub mod tree;
 

@@ -7,6 +7,7 @@ use glam::DVec3;
 
 use super::key::CellKey;
 use super::surface_error::{face_error, BoundarySquare, SampleIndex};
+use super::thickness::Thickness;
 use super::tree::Octree;
 use super::OctreeError;
 use crate::components::UNIT;
@@ -83,9 +84,57 @@ pub fn adaptive_refine_with_progress(
     diagonal: f64,
     progress: &dyn Progress,
 ) -> Result<RefineOutcome, OctreeError> {
+    refine_with(map, samples, None, config, diagonal, progress)
+}
+
+/// The physical size of a boundary face: the longer diagonal of its projected corners.
+fn face_size(c: &[DVec3; 4]) -> f64 {
+    (c[0] - c[2]).length().max((c[1] - c[3]).length())
+}
+
+/// The thickness criterion's measure of one boundary face (`RefineConfig::thickness_ratio`):
+/// its physical size over the least local thickness at its projected corners and centre
+/// (0 when the face is at most `floor` across, so it is never split for thickness).
+fn thickness_excess(
+    map: &dyn CubeSurfaceMap,
+    thickness: &Thickness<'_>,
+    square: BoundarySquare,
+    corners: &[DVec3; 4],
+    floor: f64,
+) -> f64 {
+    let size = face_size(corners);
+    if size <= floor {
+        return 0.0;
+    }
+    let centre = map.surface_point(square.cube_point(0.5, 0.5));
+    let least = corners
+        .iter()
+        .chain(std::iter::once(&centre))
+        .map(|&p| thickness.at(p))
+        .fold(f64::INFINITY, f64::min);
+    if least > 0.0 {
+        size / least
+    } else {
+        0.0
+    }
+}
+
+/// [`adaptive_refine_with_progress`] with the thickness criterion: when `thickness` is given
+/// and `config.thickness_ratio > 0`, a boundary leaf is also marked while one of its faces
+/// is larger than `thickness_ratio` × the local thickness (and than 2 ε · diagonal).
+pub fn refine_with(
+    map: &dyn CubeSurfaceMap,
+    samples: &SampleIndex,
+    thickness: Option<&Thickness<'_>>,
+    config: &RefineConfig,
+    diagonal: f64,
+    progress: &dyn Progress,
+) -> Result<RefineOutcome, OctreeError> {
     let tol = config.eps * diagonal;
+    let thickness = thickness.filter(|_| config.thickness_ratio > 0.0);
     let mut tree = Octree::uniform(config.min_level);
-    let mut errors: HashMap<(CellKey, CubeFace), f64> = HashMap::new();
+    // Per boundary face: its surface error and its thickness excess (size / thickness).
+    let mut errors: HashMap<(CellKey, CubeFace), (f64, f64)> = HashMap::new();
     let mut passes = 0;
     loop {
         passes += 1;
@@ -98,9 +147,13 @@ pub fn adaptive_refine_with_progress(
         progress.start("octree pass: boundary faces", todo.len() as u64);
         let measured = par::map(&todo, |&(leaf, f)| {
             let square = leaf_square(leaf, f);
-            let e = face_error(map, samples, square, &projected_corners(map, square));
+            let corners = projected_corners(map, square);
+            let e = face_error(map, samples, square, &corners);
+            let excess = thickness.map_or(0.0, |t| {
+                thickness_excess(map, t, square, &corners, 2.0 * tol)
+            });
             progress.inc(1);
-            e
+            e.map(|e| (e, excess))
         });
         progress.finish();
         for (k, e) in todo.into_iter().zip(measured) {
@@ -109,10 +162,13 @@ pub fn adaptive_refine_with_progress(
         let mut marks = Vec::new();
         let mut capped_faces = 0u64;
         for &leaf in &leaves {
+            let face = |f: CubeFace| errors.get(&(leaf, f)).copied().unwrap_or((0.0, 0.0));
             let above = leaf_boundary_faces(leaf)
-                .filter(|&f| errors.get(&(leaf, f)).is_some_and(|&e| e > tol))
+                .filter(|&f| face(f).0 > tol)
                 .count() as u64;
-            if above == 0 {
+            let thin = thickness.is_some()
+                && leaf_boundary_faces(leaf).any(|f| face(f).1 > config.thickness_ratio);
+            if above == 0 && !thin {
                 continue;
             }
             if leaf.level < config.max_level {
