@@ -74,6 +74,21 @@ fn subdivide_octree(b: Bencher, threads: usize) {
     bench_stage(b, StageId::SubdivideOctree, threads);
 }
 
+/// `subdivide_octree` with the thickness criterion on (`refine.thickness_ratio` = 1): the
+/// cost of the thickness queries (and of the larger octree they make on thin parts).
+#[divan::bench(args = THREADS, sample_count = 5, sample_size = 1)]
+fn subdivide_octree_thickness(b: Bencher, threads: usize) {
+    let mut engine = prepared(StageId::SubdivideOctree, threads);
+    let mut config = engine.config().clone();
+    config.refine.thickness_ratio = 1.0;
+    engine.set_config(config).expect("valid config");
+    b.bench_local(|| {
+        engine
+            .run_stage(StageId::SubdivideOctree)
+            .expect("stage runs")
+    });
+}
+
 #[divan::bench(args = THREADS, sample_count = 5, sample_size = 1)]
 fn measure_error(b: Bencher, threads: usize) {
     bench_stage(b, StageId::MeasureError, threads);
