@@ -189,29 +189,54 @@ impl<'a> TriangleGrid<'a> {
         })
     }
 
-    /// The grid's minimum corner.
-    pub(crate) fn lo(&self) -> DVec3 {
-        self.lo
-    }
-
-    /// The cells' edge length.
-    pub(crate) fn cell_size(&self) -> f64 {
-        self.h
-    }
-
-    /// Cells per axis.
-    pub(crate) fn dims(&self) -> [usize; 3] {
-        self.dims
-    }
-
-    /// The cell holding `p` (clamped to the grid).
-    pub(crate) fn cell_index(&self, p: DVec3) -> [usize; 3] {
-        self.cell_of(p)
-    }
-
-    /// The triangles whose bounding box meets `cell`.
-    pub(crate) fn cell_triangles(&self, cell: [usize; 3]) -> &[u32] {
-        &self.cells[cell[0] + self.dims[0] * (cell[1] + self.dims[1] * cell[2])]
+    /// Distance along the unit direction `d` from `o` to the first triangle met beyond
+    /// `t_min`; infinite when the ray leaves the grid first. The ray walks the cells in order
+    /// (Amanatides & Woo 1987) and stops at the first cell whose far side lies beyond the
+    /// nearest hit found, so the result is that of a scan of every triangle.
+    pub(crate) fn first_hit(&self, o: DVec3, d: DVec3, t_min: f64) -> f64 {
+        let (lo, h, dims) = (self.lo, self.h, self.dims);
+        let mut cell = self.cell_of(o);
+        let step = [0, 1, 2].map(|k| if d[k] > 0.0 { 1i64 } else { -1 });
+        // Ray parameter of the next cell boundary per axis and its increment.
+        let mut t_next = [0.0f64; 3];
+        let mut t_delta = [f64::INFINITY; 3];
+        for k in 0..3 {
+            if d[k] == 0.0 {
+                t_next[k] = f64::INFINITY;
+                continue;
+            }
+            let boundary = lo[k] + (cell[k] as f64 + if d[k] > 0.0 { 1.0 } else { 0.0 }) * h;
+            t_next[k] = ((boundary - o[k]) / d[k]).max(0.0);
+            t_delta[k] = h / d[k].abs();
+        }
+        let mut best = f64::INFINITY;
+        loop {
+            for &t in &self.cells[cell[0] + dims[0] * (cell[1] + dims[1] * cell[2])] {
+                let [a, b, c] = self.triangles[t as usize].map(|v| self.positions[v as usize]);
+                if let Some(s) = ray_triangle(o, d, a, b, c) {
+                    if s > t_min && s < best {
+                        best = s;
+                    }
+                }
+            }
+            let k = if t_next[0] <= t_next[1] && t_next[0] <= t_next[2] {
+                0
+            } else if t_next[1] <= t_next[2] {
+                1
+            } else {
+                2
+            };
+            // Every triangle not seen yet lies in cells the ray enters after t_next[k].
+            if best <= t_next[k] {
+                return best;
+            }
+            let next = cell[k] as i64 + step[k];
+            if next < 0 || next >= dims[k] as i64 {
+                return best;
+            }
+            cell[k] = next as usize;
+            t_next[k] += t_delta[k];
+        }
     }
 
     /// Distance from `p` to the nearest triangle.
@@ -289,6 +314,31 @@ impl<'a> TriangleGrid<'a> {
         }
         (best, point, triangle)
     }
+}
+
+/// The ray parameter s ≥ 0 at which `o + s d` meets the triangle `abc` (Möller & Trumbore
+/// 1997; both sides count), or `None`.
+pub(crate) fn ray_triangle(o: DVec3, d: DVec3, a: DVec3, b: DVec3, c: DVec3) -> Option<f64> {
+    let (e1, e2) = (b - a, c - a);
+    let p = d.cross(e2);
+    let det = e1.dot(p);
+    let scale = e1.length() * e2.length();
+    if det.abs() <= 1e-14 * scale {
+        return None;
+    }
+    let inv = 1.0 / det;
+    let s = o - a;
+    let u = s.dot(p) * inv;
+    if !(0.0..=1.0).contains(&u) {
+        return None;
+    }
+    let q = s.cross(e1);
+    let v = d.dot(q) * inv;
+    if v < 0.0 || u + v > 1.0 {
+        return None;
+    }
+    let t = e2.dot(q) * inv;
+    (t >= 0.0).then_some(t)
 }
 
 pub(crate) fn bounds_of(points: &[DVec3]) -> [DVec3; 2] {

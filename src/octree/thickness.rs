@@ -13,6 +13,8 @@
 
 use glam::DVec3;
 
+#[cfg(test)]
+use crate::bezier::fidelity::ray_triangle;
 use crate::bezier::fidelity::{bounds_of, TriangleGrid};
 
 /// Hits nearer than this fraction of the bounding-box diagonal are the ray's own triangle
@@ -22,8 +24,6 @@ const SELF_HIT: f64 = 1e-9;
 /// The input surface prepared for thickness queries.
 pub struct Thickness<'a> {
     grid: TriangleGrid<'a>,
-    positions: &'a [DVec3],
-    triangles: &'a [[u32; 3]],
     /// Outward unit normal per triangle (zero for a degenerate triangle).
     normals: Vec<DVec3>,
     /// Bounding-box diagonal of the surface.
@@ -46,8 +46,6 @@ impl<'a> Thickness<'a> {
             .collect();
         Thickness {
             grid,
-            positions,
-            triangles,
             normals,
             diagonal,
         }
@@ -62,82 +60,8 @@ impl<'a> Thickness<'a> {
         if n == DVec3::ZERO {
             return f64::INFINITY;
         }
-        self.first_hit(q, -n, SELF_HIT * self.diagonal)
+        self.grid.first_hit(q, -n, SELF_HIT * self.diagonal)
     }
-
-    /// Distance along the unit direction `d` from `o` to the first triangle met beyond
-    /// `t_min`; infinite when the ray leaves the grid first.
-    fn first_hit(&self, o: DVec3, d: DVec3, t_min: f64) -> f64 {
-        let g = &self.grid;
-        let (lo, h, dims) = (g.lo(), g.cell_size(), g.dims());
-        let mut cell = g.cell_index(o);
-        let step = [0, 1, 2].map(|k| if d[k] > 0.0 { 1i64 } else { -1 });
-        // Ray parameter of the next cell boundary per axis and its increment.
-        let mut t_next = [0.0f64; 3];
-        let mut t_delta = [f64::INFINITY; 3];
-        for k in 0..3 {
-            if d[k] == 0.0 {
-                t_next[k] = f64::INFINITY;
-                continue;
-            }
-            let boundary = lo[k] + (cell[k] as f64 + if d[k] > 0.0 { 1.0 } else { 0.0 }) * h;
-            t_next[k] = ((boundary - o[k]) / d[k]).max(0.0);
-            t_delta[k] = h / d[k].abs();
-        }
-        let mut best = f64::INFINITY;
-        loop {
-            for &t in g.cell_triangles(cell) {
-                let [a, b, c] = self.triangles[t as usize].map(|v| self.positions[v as usize]);
-                if let Some(s) = ray_triangle(o, d, a, b, c) {
-                    if s > t_min && s < best {
-                        best = s;
-                    }
-                }
-            }
-            let k = if t_next[0] <= t_next[1] && t_next[0] <= t_next[2] {
-                0
-            } else if t_next[1] <= t_next[2] {
-                1
-            } else {
-                2
-            };
-            // Every triangle not seen yet lies in cells the ray enters after t_next[k].
-            if best <= t_next[k] {
-                return best;
-            }
-            let next = cell[k] as i64 + step[k];
-            if next < 0 || next >= dims[k] as i64 {
-                return best;
-            }
-            cell[k] = next as usize;
-            t_next[k] += t_delta[k];
-        }
-    }
-}
-
-/// The ray parameter s ≥ 0 at which `o + s d` meets the triangle `abc` (Möller & Trumbore
-/// 1997; both sides count), or `None`.
-fn ray_triangle(o: DVec3, d: DVec3, a: DVec3, b: DVec3, c: DVec3) -> Option<f64> {
-    let (e1, e2) = (b - a, c - a);
-    let p = d.cross(e2);
-    let det = e1.dot(p);
-    let scale = e1.length() * e2.length();
-    if det.abs() <= 1e-14 * scale {
-        return None;
-    }
-    let inv = 1.0 / det;
-    let s = o - a;
-    let u = s.dot(p) * inv;
-    if !(0.0..=1.0).contains(&u) {
-        return None;
-    }
-    let q = s.cross(e1);
-    let v = d.dot(q) * inv;
-    if v < 0.0 || u + v > 1.0 {
-        return None;
-    }
-    let t = e2.dot(q) * inv;
-    (t >= 0.0).then_some(t)
 }
 
 #[cfg(test)]
@@ -222,7 +146,7 @@ mod tests {
                 .fold(f64::INFINITY, f64::min);
             assert!(scan.is_finite(), "triangle {i}");
             assert_eq!(
-                th.first_hit(q, -n, SELF_HIT * th.diagonal),
+                th.grid.first_hit(q, -n, SELF_HIT * th.diagonal),
                 scan,
                 "triangle {i}"
             );
