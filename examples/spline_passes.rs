@@ -24,7 +24,7 @@ use tsolid::systems::extract_bezier::{
     certificate_repair, failing_elements, movable_functions, optimize_passes, PassProblem,
     CERTIFICATE_REPAIR,
 };
-use tsolid::Engine;
+use tsolid::{Engine, PhaseClock};
 
 fn main() -> anyhow::Result<()> {
     let mut args = std::env::args().skip(1);
@@ -106,8 +106,18 @@ fn main() -> anyhow::Result<()> {
             .collect();
         let target = tsolid::bezier::fit_boundary::TargetMesh::of(&res.input_mesh);
         println!("{settings:?}");
-        let (lattice, repaired) =
-            certificate_repair(&problem, &mut control, &failing, &target, &settings);
+        let mut clock = PhaseClock::start();
+        let (lattice, repaired) = certificate_repair(
+            &problem,
+            &mut control,
+            &failing,
+            &target,
+            &settings,
+            &mut clock,
+        );
+        for phase in clock.into_phases() {
+            println!("{}: {:.1} s", phase.name, phase.wall.as_secs_f64());
+        }
         let failing = failing_elements(&cells, &weights, &control, depth);
         println!(
             "{} elements: {lattice:?}; {repaired:?}; {} not certified ({:.1} s)",
@@ -151,6 +161,7 @@ fn main() -> anyhow::Result<()> {
     boundary.retreats = 0;
     let mut samples = SampleData::new(&cells, &weights, &control);
     let t = Instant::now();
+    let mut clock = PhaseClock::start();
     let (report, n, _) = optimize_passes(
         &problem,
         &mut control,
@@ -162,7 +173,11 @@ fn main() -> anyhow::Result<()> {
                 t.elapsed().as_secs_f64()
             )
         },
+        &mut clock,
     );
+    for phase in clock.into_phases() {
+        println!("{}: {:.1} s", phase.name, phase.wall.as_secs_f64());
+    }
     let failing = failing_elements(&cells, &weights, &control, depth);
     println!(
         "after {n} passes: {} not certified ({:.1} s); last pass {report:?}; retreats {} reverted {}",

@@ -537,7 +537,9 @@ pub struct RefineConfig {
     /// its projected corners) exceeds `thickness_ratio` × the solid's local thickness under
     /// it (the least, over the face's corners and centre, of the distance along the inward
     /// normal to the opposite wall: `octree::thickness`) and 2 ε · diagonal. Thin parts (the
-    /// bunny's ears) get elements small against their thickness. Range [0, 100].
+    /// bunny's ears) get elements small against their thickness; parts thinner than
+    /// ε · diagonal (the sword's blade) are below the tolerance and left to the ε criterion.
+    /// Range [0, 100].
     #[serde(default)]
     pub thickness_ratio: f64,
 }

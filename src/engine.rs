@@ -273,6 +273,7 @@ impl Engine {
             source,
         })?;
         self.profile.record(desc.id, wall, report.n_items, threads);
+        self.profile.record_phases(desc.id, report.phases);
         self.revisions.mark_ran(desc.id, desc.writes);
         self.diagnostics.retain(|(s, _)| *s != desc.id);
         let at = self

@@ -66,7 +66,7 @@ pub use engine::Engine;
 pub use error::{Error, StageError};
 pub use hecs;
 pub use mesh::{InputDefect, InputMesh, MeshReport};
-pub use profile::{Profile, StageStats};
+pub use profile::{Phase, PhaseClock, Profile, StageStats};
 pub use progress::{NoProgress, Progress};
 pub use resources::Resources;
 pub use stage::{Ctx, Diagnostic, StageDesc, StageId, StageKind, StageReport};

@@ -1,6 +1,7 @@
-//! Per-stage timing: wall time, runs and items, printed as a table or serialized to JSON.
+//! Per-stage timing: wall time, runs and items, and the named parts (phases) of a stage's
+//! last run, printed as a table or serialized to JSON.
 
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use crate::stage::StageId;
 
@@ -25,16 +26,66 @@ fn seconds<S: serde::Serializer>(d: &Duration, s: S) -> Result<S::Ok, S::Error> 
     s.serialize_f64(d.as_secs_f64())
 }
 
+/// Wall time of one named part of a stage's run ([`crate::stage::StageReport::phases`]), e.g.
+/// the optimisation passes of `extract_bezier`.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Phase {
+    /// What the part does, e.g. `"optimisation passes"`.
+    #[serde(rename = "phase")]
+    pub name: &'static str,
+    /// Its wall time, summed over the laps of that name.
+    #[serde(rename = "seconds", serialize_with = "seconds")]
+    pub wall: Duration,
+}
+
+/// Times the parts of a stage: each [`PhaseClock::lap`] adds the time since the previous lap
+/// (or since [`PhaseClock::start`]) to the phase of that name; the phases keep the order of
+/// their first lap.
+#[derive(Debug, Clone)]
+pub struct PhaseClock {
+    last: Instant,
+    phases: Vec<Phase>,
+}
+
+impl PhaseClock {
+    /// A clock whose first lap starts now.
+    pub fn start() -> PhaseClock {
+        PhaseClock {
+            last: Instant::now(),
+            phases: Vec::new(),
+        }
+    }
+
+    /// Adds the time since the last lap to phase `name`.
+    pub fn lap(&mut self, name: &'static str) {
+        let now = Instant::now();
+        let wall = now - self.last;
+        self.last = now;
+        match self.phases.iter_mut().find(|p| p.name == name) {
+            Some(p) => p.wall += wall,
+            None => self.phases.push(Phase { name, wall }),
+        }
+    }
+
+    /// The phases timed so far.
+    pub fn into_phases(self) -> Vec<Phase> {
+        self.phases
+    }
+}
+
 /// Counters of every stage, indexed by [`StageId`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct Profile {
     stats: Vec<StageStats>,
+    /// Per stage: the phases of its last run.
+    phases: Vec<Vec<Phase>>,
 }
 
 impl Default for Profile {
     fn default() -> Self {
         Profile {
             stats: vec![StageStats::default(); StageId::ALL.len()],
+            phases: vec![Vec::new(); StageId::ALL.len()],
         }
     }
 }
@@ -43,6 +94,16 @@ impl Profile {
     /// The counters of one stage.
     pub fn stats(&self, stage: StageId) -> StageStats {
         self.stats[stage.index()]
+    }
+
+    /// The phases of the stage's last run (empty for a stage that times none).
+    pub fn phases(&self, stage: StageId) -> &[Phase] {
+        &self.phases[stage.index()]
+    }
+
+    /// Records the phases of the stage's last run.
+    pub fn record_phases(&mut self, stage: StageId, phases: Vec<Phase>) {
+        self.phases[stage.index()] = phases;
     }
 
     /// Records one run.
@@ -69,7 +130,7 @@ impl Profile {
 impl serde::Serialize for Profile {
     fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
         #[derive(serde::Serialize)]
-        struct Row {
+        struct Row<'a> {
             stage: &'static str,
             runs: u32,
             total_seconds: f64,
@@ -78,6 +139,7 @@ impl serde::Serialize for Profile {
             items: u64,
             items_per_second: f64,
             threads: usize,
+            phases: &'a [Phase],
         }
         let total = self.total().as_secs_f64();
         let rows: Vec<Row> = self
@@ -99,6 +161,7 @@ impl serde::Serialize for Profile {
                     0.0
                 },
                 threads: st.threads,
+                phases: self.phases(id),
             })
             .collect();
         rows.serialize(s)
@@ -135,7 +198,61 @@ impl std::fmt::Display for Profile {
                 per_second,
                 st.threads
             )?;
+            for phase in self.phases(id) {
+                let w = phase.wall.as_secs_f64();
+                writeln!(
+                    f,
+                    "  {:<18} {:>5} {:>11.3} {:>6.1}% of the stage",
+                    phase.name,
+                    "",
+                    w * 1e3,
+                    if wall > 0.0 { 100.0 * w / wall } else { 0.0 }
+                )?;
+            }
         }
         write!(f, "{:<20} {:>5} {:>11.3}", "total", "", total * 1e3)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn laps_of_one_name_add_up_and_keep_their_first_order() {
+        let mut clock = PhaseClock::start();
+        std::thread::sleep(Duration::from_millis(2));
+        clock.lap("a");
+        clock.lap("b");
+        std::thread::sleep(Duration::from_millis(2));
+        clock.lap("a");
+        let phases = clock.into_phases();
+        let names: Vec<&str> = phases.iter().map(|p| p.name).collect();
+        assert_eq!(names, ["a", "b"]);
+        assert!(phases[0].wall >= Duration::from_millis(4), "{phases:?}");
+        assert!(phases[1].wall < phases[0].wall, "{phases:?}");
+    }
+
+    #[test]
+    fn a_stage_row_carries_its_phases() {
+        let mut p = Profile::default();
+        p.record(StageId::Smooth, Duration::from_millis(10), 5, 1);
+        p.record_phases(
+            StageId::Smooth,
+            vec![Phase {
+                name: "sweeps",
+                wall: Duration::from_millis(7),
+            }],
+        );
+        let json = serde_json::to_value(&p).unwrap_or_default();
+        let row = json
+            .as_array()
+            .and_then(|rows| rows.iter().find(|r| r["stage"] == "smooth"))
+            .cloned()
+            .unwrap_or_default();
+        assert_eq!(row["phases"][0]["phase"], "sweeps");
+        assert_eq!(row["phases"][0]["seconds"], 0.007);
+        assert!(p.to_string().contains("sweeps"));
+        assert!(p.phases(StageId::Pillow).is_empty());
     }
 }

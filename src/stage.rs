@@ -150,6 +150,10 @@ pub struct StageReport {
     pub n_items: u64,
     /// Degraded but usable results.
     pub diagnostics: Vec<Diagnostic>,
+    /// Wall times of the stage's named parts ([`crate::profile::PhaseClock`]; empty for a
+    /// stage that times none). The engine keeps them in its [`crate::Profile`].
+    #[serde(skip)]
+    pub phases: Vec<crate::profile::Phase>,
 }
 
 /// A non-fatal finding of a stage or of input validation.

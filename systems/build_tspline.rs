@@ -109,5 +109,6 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
     Ok(StageReport {
         n_items: n,
         diagnostics,
+        phases: Vec::new(),
     })
 }

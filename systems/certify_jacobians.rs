@@ -24,6 +24,7 @@ use crate::components::{BezierCell, BezierGeometry, BezierQuality};
 use crate::config::Config;
 use crate::error::StageError;
 use crate::par;
+use crate::profile::PhaseClock;
 use crate::resources::BezierReport;
 use crate::stage::{Ctx, Diagnostic, StageDesc, StageId, StageKind, StageReport};
 use crate::tspline::TSplineError;
@@ -53,6 +54,7 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
         return Ok(super::spline_disabled());
     }
     let depth = ctx.config.jacobians.certificate_depth;
+    let mut clock = PhaseClock::start();
     let mut cells: Vec<Cell> = ctx
         .world
         .query::<(Entity, &BezierCell, &BezierGeometry)>()
@@ -67,6 +69,7 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
         classify(b, depth)
     });
     progress.finish();
+    clock.lap("certificate");
     let mut report = BezierReport {
         elements: cells.len(),
         worst: f64::INFINITY,
@@ -125,6 +128,7 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
         mesh.volume(),
     )
     .map_err(|source| TSplineError::Fidelity { source })?;
+    clock.lap("fidelity");
     let mut diagnostics = Vec::new();
     if report.proven_inverted > 0 || report.negative > 0 {
         diagnostics.push(Diagnostic::new(
@@ -142,6 +146,7 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
     Ok(StageReport {
         n_items: n,
         diagnostics,
+        phases: clock.into_phases(),
     })
 }
 

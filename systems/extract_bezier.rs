@@ -54,6 +54,7 @@ use crate::components::{BezierCell, BezierGeometry, BezierOperator};
 use crate::config::Config;
 use crate::error::StageError;
 use crate::par;
+use crate::profile::PhaseClock;
 use crate::quality::NodeMotion;
 use crate::resources::{QualityMesh, SplineFit, TSplineModel};
 use crate::stage::{Ctx, Diagnostic, StageDesc, StageId, StageKind, StageReport};
@@ -128,6 +129,7 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
         .control_points(world, qm)
         .ok_or(StageError::missing("control point"))?;
     let weights = vec![1.0; control.len()];
+    let mut clock = PhaseClock::start();
     let max_bezier = usize::try_from(ctx.config.spline.max_bezier_elements).unwrap_or(usize::MAX);
     let mut extraction = extract_with(
         &model.topology,
@@ -137,6 +139,7 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
         ctx.config.spline.zone_split,
         ctx.progress,
     )?;
+    clock.lap("extraction");
     let tmesh_control = control.clone();
     let mut control = control;
     let movable = movable_functions(model, qm);
@@ -154,7 +157,9 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
         &ctx.config.spline.boundary_fit(),
     );
     let mut boundary = boundary;
+    clock.lap("boundary fit");
     let mut samples = SampleData::new(&cells, &weights, &control);
+    clock.lap("samples");
     let problem = PassProblem {
         qm,
         model,
@@ -172,6 +177,7 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
         &mut boundary,
         &mut samples,
         |_, _| {},
+        &mut clock,
     );
     let mut diagnostics = Vec::new();
     if problem.optimising() {
@@ -181,6 +187,7 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
                 .map(|f| f.0)
                 .collect()
         });
+        clock.lap("certificate");
         if !failing.is_empty() {
             let (lattice, repaired) = certificate_repair(
                 &problem,
@@ -188,6 +195,7 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
                 &failing,
                 &target,
                 &CERTIFICATE_REPAIR,
+                &mut clock,
             );
             diagnostics.push(Diagnostic::new(
                 "certificate_repair",
@@ -225,6 +233,7 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
             })?;
         }
     }
+    clock.lap("rational form");
     let n = extraction.elements.len();
     world.spawn_batch(extraction.elements.into_iter().enumerate().map(|(i, b)| {
         (
@@ -250,9 +259,11 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
         boundary,
     });
     ctx.res.bezier_report = None;
+    clock.lap("entities");
     Ok(StageReport {
         n_items: n as u64,
         diagnostics,
+        phases: clock.into_phases(),
     })
 }
 
@@ -321,13 +332,15 @@ impl PassProblem<'_> {
 /// certificate does not prove positive after each pass it checks. Returns the last pass's
 /// report, the number of passes, and the elements the certificate does not prove positive
 /// at the returned control points when the last check was after the last pass (`None`:
-/// the passes ended unchecked).
+/// the passes ended unchecked). `clock` gets the laps "optimisation" (the LP and the
+/// untangling of [`crate::bezier::optimize`]), "certificate" and "retreat".
 pub fn optimize_passes(
     p: &PassProblem<'_>,
     control: &mut [DVec3],
     boundary: &mut BoundaryFitReport,
     samples: &mut SampleData,
     mut on_pass: impl FnMut(u32, usize),
+    clock: &mut PhaseClock,
 ) -> (FitReport, u32, Option<Vec<usize>>) {
     let (cells, movable, weights, tmesh_control) = (p.cells, p.movable, p.weights, p.tmesh_control);
     let fit = p.config.spline.fit();
@@ -341,11 +354,13 @@ pub fn optimize_passes(
     let mut checked = None;
     loop {
         report = optimize(p, control, &fit, samples);
+        clock.lap("optimisation");
         passes += 1;
         if passes >= p.max_passes {
             break;
         }
         let failing = failing_elements(cells, weights, control, depth);
+        clock.lap("certificate");
         on_pass(passes, failing.len());
         if failing.is_empty() {
             checked = Some(Vec::new());
@@ -395,6 +410,7 @@ pub fn optimize_passes(
                 samples.refresh_changed(cells, weights, control, &before);
             }
         }
+        clock.lap("retreat");
         if reverted == 0 && (witnessed == 0 || !optimising) {
             checked = Some(failing.into_iter().map(|f| f.0).collect());
             break;
@@ -461,13 +477,15 @@ pub const CERTIFICATE_REPAIR: CertificateRepair = CertificateRepair {
 /// What the stage does with the elements `failing` that the passes leave not certified:
 /// the lattice untangling of their supports (interior points move, boundary copies slide
 /// along `target`), then the certificate repair ([`repair`]). The stage passes
-/// [`CERTIFICATE_REPAIR`]; `examples/spline_passes` other settings.
+/// [`CERTIFICATE_REPAIR`]; `examples/spline_passes` other settings. `clock` gets the laps
+/// "lattice untangling" and "certificate repair".
 pub fn certificate_repair(
     p: &PassProblem<'_>,
     control: &mut [DVec3],
     failing: &[usize],
     target: &TargetMesh<'_>,
     settings: &CertificateRepair,
+    clock: &mut PhaseClock,
 ) -> (LatticeOutcome, RepairOutcome) {
     let cfg = LatticeUntangle {
         depth: p.depth(),
@@ -487,11 +505,13 @@ pub fn certificate_repair(
         &cfg,
         Some(&slide),
     );
+    clock.lap("lattice untangling");
     let repaired = if lattice.failing_after > 0 {
         repair(p, control)
     } else {
         RepairOutcome::default()
     };
+    clock.lap("certificate repair");
     (lattice, repaired)
 }
 

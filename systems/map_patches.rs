@@ -184,5 +184,6 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
     Ok(StageReport {
         n_items,
         diagnostics,
+        phases: Vec::new(),
     })
 }

@@ -133,5 +133,6 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
     Ok(StageReport {
         n_items: faces.len() as u64,
         diagnostics,
+        phases: Vec::new(),
     })
 }

@@ -49,6 +49,7 @@ pub(crate) fn spline_disabled() -> crate::stage::StageReport {
             "spline_disabled",
             "the experimental T-spline stages are off (enable with --set spline.enabled=true)",
         )],
+        phases: Vec::new(),
     }
 }
 

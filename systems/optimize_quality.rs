@@ -164,6 +164,7 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
     Ok(StageReport {
         n_items,
         diagnostics,
+        phases: Vec::new(),
     })
 }
 

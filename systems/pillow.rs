@@ -309,5 +309,6 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
     Ok(StageReport {
         n_items: (copies.len() + n_pillow) as u64,
         diagnostics,
+        phases: Vec::new(),
     })
 }

@@ -56,5 +56,6 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
     Ok(StageReport {
         n_items: params.len() as u64,
         diagnostics: Vec::new(),
+        phases: Vec::new(),
     })
 }

@@ -72,5 +72,6 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
     Ok(StageReport {
         n_items: n_interior,
         diagnostics: Vec::new(),
+        phases: Vec::new(),
     })
 }

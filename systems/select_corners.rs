@@ -45,5 +45,6 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
                 if automatic { "automatic" } else { "override" }
             ),
         )],
+        phases: Vec::new(),
     })
 }

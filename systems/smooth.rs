@@ -49,5 +49,6 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
     Ok(StageReport {
         n_items,
         diagnostics: Vec::new(),
+        phases: Vec::new(),
     })
 }

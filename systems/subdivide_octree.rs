@@ -220,5 +220,6 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
     Ok(StageReport {
         n_items,
         diagnostics,
+        phases: Vec::new(),
     })
 }

@@ -649,13 +649,13 @@ fn real_meshes_large_default_eps() {
     }
 }
 
-/// The thickness criterion (`refine.thickness_ratio`) on the bunny, whose ears are about 2 %
-/// of its diagonal thick: the T-mesh keeps every invariant, has more elements than at the
-/// plain ε criterion, and no boundary face below the level cap is larger than the ratio × the
-/// local thickness at its corners and centre (unless within 2 ε · diagonal).
-#[test]
-fn the_thickness_criterion_refines_thin_parts_until_it_holds() {
-    let rel = "paper/bunny_4833.obj";
+/// Runs `rel` to `measure_error` at ratio 0 and at `ratio` and checks the thickness
+/// criterion on the second: every T-mesh invariant holds, and no boundary face below the
+/// level cap is larger than the ratio × the local thickness at its corners and centre,
+/// unless it is within 2 ε · diagonal or on a part thinner than ε · diagonal. Returns the
+/// leaf counts (plain, criterion), the faces checked and the faces thinner than 5 % of the
+/// diagonal.
+fn check_thickness_criterion(rel: &str, ratio: f64) -> (usize, usize, usize, usize) {
     let run = |ratio: f64| {
         let mut config = Config::paper_defaults();
         config.refine.thickness_ratio = ratio;
@@ -666,7 +666,6 @@ fn the_thickness_criterion_refines_thin_parts_until_it_holds() {
         engine
     };
     let plain = run(0.0);
-    let ratio = 1.0;
     let thick = run(ratio);
     let map = thick
         .resources()
@@ -674,11 +673,9 @@ fn the_thickness_criterion_refines_thin_parts_until_it_holds() {
         .clone()
         .expect("map_patches wrote the map");
     check_tmesh(&thick, map.as_ref());
-    let (n_plain, n_thick) = (leaves(&plain).len(), leaves(&thick).len());
-    assert!(n_thick > n_plain, "{n_thick} vs {n_plain} leaves");
     let mesh = &thick.resources().input_mesh;
     let thickness = tsolid::octree::thickness::Thickness::new(&mesh.positions, &mesh.triangles);
-    let floor = 2.0 * thick.config().refine.eps * mesh.diagonal();
+    let tol = thick.config().refine.eps * mesh.diagonal();
     let mut checked = 0;
     let mut thin_faces = 0;
     for leaf in leaves(&thick) {
@@ -692,21 +689,45 @@ fn the_thickness_criterion_refines_thin_parts_until_it_holds() {
                 .chain([&centre])
                 .map(|&p| thickness.at(p))
                 .fold(f64::INFINITY, f64::min);
-            assert!(least > 0.0, "{leaf:?} {f:?}: thickness {least}");
+            assert!(least > 0.0, "{rel} {leaf:?} {f:?}: thickness {least}");
             if least < 0.05 * mesh.diagonal() {
                 thin_faces += 1;
             }
-            if size > floor && leaf.level < thick.config().refine.max_level {
+            if size > 2.0 * tol && least >= tol && leaf.level < thick.config().refine.max_level {
                 assert!(
                     size <= ratio * least,
-                    "{leaf:?} {f:?}: size {size} > {ratio} x thickness {least}"
+                    "{rel} {leaf:?} {f:?}: size {size} > {ratio} x thickness {least}"
                 );
             }
             checked += 1;
         }
     }
+    (
+        leaves(&plain).len(),
+        leaves(&thick).len(),
+        checked,
+        thin_faces,
+    )
+}
+
+/// The thickness criterion on the bunny, whose ears are about 2 % of its diagonal thick:
+/// it holds (`check_thickness_criterion`) and adds elements to the plain ε criterion's.
+#[test]
+fn the_thickness_criterion_refines_thin_parts_until_it_holds() {
+    let (plain, thick, checked, thin) = check_thickness_criterion("paper/bunny_4833.obj", 1.0);
+    assert!(thick > plain, "{thick} vs {plain} leaves");
+    assert!(checked > 1000 && thin > 0, "{checked} faces, {thin} thin");
+}
+
+/// A part thinner than ε · diagonal is left to the ε criterion: the sword's blade is
+/// thinner than ε over 71 % of its surface, and refining it for thickness down to the
+/// 2 ε floor took the sword from 6,483 to 126,939 leaves at ratio 3 (6,644 with the rule).
+#[test]
+fn the_thickness_criterion_leaves_parts_thinner_than_eps_alone() {
+    let (plain, thick, checked, thin) = check_thickness_criterion("sword.obj", 3.0);
     assert!(
-        checked > 1000 && thin_faces > 0,
-        "{checked} faces, {thin_faces} thin"
+        thick >= plain && (thick as f64) < 1.1 * plain as f64,
+        "{thick} vs {plain} leaves"
     );
+    assert!(2 * thin > checked, "{checked} faces, {thin} thin");
 }

@@ -567,3 +567,67 @@ fn the_boundary_rows_evaluate_the_cancelled_boundary_faces() {
     assert!(faces > 0 && samples == faces * n * n);
     eprintln!("{faces} boundary faces, {samples} samples checked");
 }
+
+/// The spline stages time their parts (`Profile::phases`, report.json `stages[].phases`,
+/// `--profile`): every phase of `extract_bezier` and `certify_jacobians` in the order it
+/// first ran, together within the stage's wall time; stages that time no parts have none.
+#[test]
+fn the_spline_stages_time_their_phases() {
+    let e = engine_with(|_| {});
+    let p = e.profile();
+    let names = |id: StageId| p.phases(id).iter().map(|ph| ph.name).collect::<Vec<_>>();
+    let extract = names(StageId::ExtractBezier);
+    assert_eq!(
+        extract[..5],
+        [
+            "extraction",
+            "boundary fit",
+            "samples",
+            "optimisation",
+            "certificate"
+        ],
+        "{extract:?}"
+    );
+    assert_eq!(extract[extract.len() - 2..], ["rational form", "entities"]);
+    let mut unique = extract.clone();
+    unique.sort_unstable();
+    unique.dedup();
+    assert_eq!(
+        unique.len(),
+        extract.len(),
+        "one entry per phase: {extract:?}"
+    );
+    assert_eq!(
+        names(StageId::CertifyJacobians),
+        ["certificate", "fidelity"]
+    );
+    assert!(names(StageId::Smooth).is_empty());
+    for id in [StageId::ExtractBezier, StageId::CertifyJacobians] {
+        let sum: std::time::Duration = p.phases(id).iter().map(|ph| ph.wall).sum();
+        assert!(
+            sum <= p.stats(id).last,
+            "{id:?}: {sum:?} > {:?}",
+            p.stats(id).last
+        );
+    }
+    let info = tsolid::report::InputInfo {
+        file: "paper/duck_319.obj".into(),
+        mesh_report: tsolid::MeshReport::default(),
+    };
+    let report = tsolid::report::build(&e, &info);
+    let rows = report["stages"].as_array().expect("stages");
+    let row = rows
+        .iter()
+        .find(|r| r["stage"] == "extract_bezier")
+        .expect("extract_bezier row");
+    let json: Vec<&str> = row["phases"]
+        .as_array()
+        .expect("phases")
+        .iter()
+        .map(|ph| ph["phase"].as_str().expect("name"))
+        .collect();
+    assert_eq!(json, extract);
+    assert!(row["phases"][0]["seconds"]
+        .as_f64()
+        .is_some_and(|s| s >= 0.0));
+}

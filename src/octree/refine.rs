@@ -93,17 +93,20 @@ fn face_size(c: &[DVec3; 4]) -> f64 {
 }
 
 /// The thickness criterion's measure of one boundary face (`RefineConfig::thickness_ratio`):
-/// its physical size over the least local thickness at its projected corners and centre
-/// (0 when the face is at most `floor` across, so it is never split for thickness).
+/// its physical size over the least local thickness at its projected corners and centre.
+/// It is 0 (the face is never split for thickness) when the face is at most `2 tol` across,
+/// or when that least thickness is below `tol`: a part thinner than the surface tolerance
+/// is not resolved by faces of any size the floor allows, and refining it to the floor
+/// multiplied the sword's elements by 20 (its blade is thinner than ε over 71 % of its area).
 fn thickness_excess(
     map: &dyn CubeSurfaceMap,
     thickness: &Thickness<'_>,
     square: BoundarySquare,
     corners: &[DVec3; 4],
-    floor: f64,
+    tol: f64,
 ) -> f64 {
     let size = face_size(corners);
-    if size <= floor {
+    if size <= 2.0 * tol {
         return 0.0;
     }
     let centre = map.surface_point(square.cube_point(0.5, 0.5));
@@ -112,7 +115,7 @@ fn thickness_excess(
         .chain(std::iter::once(&centre))
         .map(|&p| thickness.at(p))
         .fold(f64::INFINITY, f64::min);
-    if least > 0.0 {
+    if least >= tol && least > 0.0 {
         size / least
     } else {
         0.0
@@ -121,7 +124,8 @@ fn thickness_excess(
 
 /// [`adaptive_refine_with_progress`] with the thickness criterion: when `thickness` is given
 /// and `config.thickness_ratio > 0`, a boundary leaf is also marked while one of its faces
-/// is larger than `thickness_ratio` × the local thickness (and than 2 ε · diagonal).
+/// is larger than `thickness_ratio` × the local thickness (and than 2 ε · diagonal), where
+/// that thickness is at least ε · diagonal.
 pub fn refine_with(
     map: &dyn CubeSurfaceMap,
     samples: &SampleIndex,
@@ -149,9 +153,7 @@ pub fn refine_with(
             let square = leaf_square(leaf, f);
             let corners = projected_corners(map, square);
             let e = face_error(map, samples, square, &corners);
-            let excess = thickness.map_or(0.0, |t| {
-                thickness_excess(map, t, square, &corners, 2.0 * tol)
-            });
+            let excess = thickness.map_or(0.0, |t| thickness_excess(map, t, square, &corners, tol));
             progress.inc(1);
             e.map(|e| (e, excess))
         });
