@@ -33,6 +33,7 @@ use crate::access::Data;
 use crate::components::{ControlPoint, PillowPos, SmoothPos};
 use crate::config::Config;
 use crate::error::StageError;
+use crate::profile::PhaseClock;
 use crate::quality::columns::{gather, scatter};
 use crate::quality::surface::{SurfaceConstraint, SEAM_MARGIN};
 use crate::quality::{self, QualityError, QualityReport, QualityTopology};
@@ -64,12 +65,15 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
     let smooth = ctx.res.smooth_report.clone().ok_or(StageError::Missing {
         what: "smooth_report",
     })?;
-    let attempt = |start: QualityStart, sliding: bool, margin: f64| -> Result<_, StageError> {
+    // The phases add up over the attempts.
+    let mut clock = PhaseClock::start();
+    let mut attempt = |start: QualityStart, sliding: bool, margin: f64| -> Result<_, StageError> {
         let constraint = SurfaceConstraint::new(map.as_ref(), &qm.charts).with_margin(margin);
         let mut pos = match start {
             QualityStart::Smoothed => gather::<SmoothPos>(ctx.world, &qm.nodes, |p| p.0)?,
             QualityStart::Pillowed => gather::<PillowPos>(ctx.world, &qm.nodes, |p| p.0)?,
         };
+        clock.lap("start positions");
         let mut untangle_cfg = ctx.config.untangle.clone();
         untangle_cfg.boundary = sliding;
         let untangle = quality::untangle_with_progress(
@@ -79,6 +83,7 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
             &untangle_cfg,
             ctx.progress,
         )?;
+        clock.lap("untangling");
         let optimize = quality::optimize_with_progress(
             &qm.topology,
             &mut pos,
@@ -86,6 +91,7 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
             &ctx.config.optimize,
             ctx.progress,
         )?;
+        clock.lap("optimisation");
         let summary = QualityAttempt {
             start,
             sliding_boundary: sliding,
@@ -161,10 +167,11 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
     };
     scatter(ctx.world, &nodes, &pos, ControlPoint)?;
     ctx.res.quality_report = Some(stats);
+    clock.lap("write-back");
     Ok(StageReport {
         n_items,
         diagnostics,
-        phases: Vec::new(),
+        phases: clock.into_phases(),
     })
 }
 

@@ -568,9 +568,9 @@ fn the_boundary_rows_evaluate_the_cancelled_boundary_faces() {
     eprintln!("{faces} boundary faces, {samples} samples checked");
 }
 
-/// The spline stages time their parts (`Profile::phases`, report.json `stages[].phases`,
-/// `--profile`): every phase of `extract_bezier` and `certify_jacobians` in the order it
-/// first ran, together within the stage's wall time; stages that time no parts have none.
+/// The spline stages and `optimize_quality` time their parts (`Profile::phases`, report.json
+/// `stages[].phases`, `--profile`): every phase in the order it first ran, together within
+/// the stage's wall time; stages that time no parts have none.
 #[test]
 fn the_spline_stages_time_their_phases() {
     let e = engine_with(|_| {});
@@ -601,8 +601,21 @@ fn the_spline_stages_time_their_phases() {
         names(StageId::CertifyJacobians),
         ["certificate", "fidelity"]
     );
+    assert_eq!(
+        names(StageId::OptimizeQuality),
+        [
+            "start positions",
+            "untangling",
+            "optimisation",
+            "write-back"
+        ]
+    );
     assert!(names(StageId::Smooth).is_empty());
-    for id in [StageId::ExtractBezier, StageId::CertifyJacobians] {
+    for id in [
+        StageId::OptimizeQuality,
+        StageId::ExtractBezier,
+        StageId::CertifyJacobians,
+    ] {
         let sum: std::time::Duration = p.phases(id).iter().map(|ph| ph.wall).sum();
         assert!(
             sum <= p.stats(id).last,
