@@ -561,13 +561,10 @@ proptest::proptest! {
     }
 }
 
-/// The real meshes: the harmonic map of §3.1 feeding the octree at the default ε, and at a
-/// finer ε on the paper-sized meshes.
-fn check_real(rel: &str, eps: Option<f64>) {
+/// `rel` run to `measure_error` at the defaults changed by `edit`, with its surface map.
+fn octree_of(rel: &str, edit: impl FnOnce(&mut Config)) -> (Engine, Arc<dyn CubeSurfaceMap>) {
     let mut config = Config::paper_defaults();
-    if let Some(eps) = eps {
-        config.refine.eps = eps;
-    }
+    edit(&mut config);
     let mut engine = Engine::new(common::load(rel), config).expect("valid config");
     engine
         .run_until(StageId::MeasureError)
@@ -577,6 +574,17 @@ fn check_real(rel: &str, eps: Option<f64>) {
         .surface_map
         .clone()
         .expect("map_patches wrote the map");
+    (engine, map)
+}
+
+/// The real meshes: the harmonic map of §3.1 feeding the octree at the default ε, and at a
+/// finer ε on the paper-sized meshes.
+fn check_real(rel: &str, eps: Option<f64>) {
+    let (engine, map) = octree_of(rel, |c| {
+        if let Some(eps) = eps {
+            c.refine.eps = eps;
+        }
+    });
     check_tmesh(&engine, map.as_ref());
     let r = report(&engine);
     let capped = engine
@@ -656,22 +664,8 @@ fn real_meshes_large_default_eps() {
 /// leaf counts (plain, criterion), the faces checked and the faces thinner than 5 % of the
 /// diagonal.
 fn check_thickness_criterion(rel: &str, ratio: f64) -> (usize, usize, usize, usize) {
-    let run = |ratio: f64| {
-        let mut config = Config::paper_defaults();
-        config.refine.thickness_ratio = ratio;
-        let mut engine = Engine::new(common::load(rel), config).expect("valid config");
-        engine
-            .run_until(StageId::MeasureError)
-            .unwrap_or_else(|e| panic!("{rel}: {e}"));
-        engine
-    };
-    let plain = run(0.0);
-    let thick = run(ratio);
-    let map = thick
-        .resources()
-        .surface_map
-        .clone()
-        .expect("map_patches wrote the map");
+    let (plain, _) = octree_of(rel, |_| {});
+    let (thick, map) = octree_of(rel, |c| c.refine.thickness_ratio = ratio);
     check_tmesh(&thick, map.as_ref());
     let mesh = &thick.resources().input_mesh;
     let thickness = tsolid::octree::thickness::Thickness::new(&mesh.positions, &mesh.triangles);
