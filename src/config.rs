@@ -124,10 +124,13 @@ pub struct SplineConfig {
     /// The fitting stops once every sample is within this × the bounding-box diagonal of the
     /// mesh. Default 1e-4. Range [0, 1].
     pub fit_tolerance: f64,
-    /// Weight of the mesh → spline side of the fitting: every input vertex pulls the
-    /// boundary sample nearest to it, with this weight relative to one sample's pull towards
-    /// the mesh. Default 4 (measured on egea_4500: Hausdorff 6.2e-3 × diagonal with 1,
-    /// 5.2e-3 with 4, 5.0e-3 with 8; 6.8e-3 one-sided). Range [0, 100].
+    /// Weight of the mesh → spline side of the fitting: every input vertex pulls the sampled
+    /// boundary surface at its foot point on it (along the vertex normal), with this weight
+    /// relative to one sample's pull towards the mesh; the pulls of samples and vertices
+    /// farther than ¾ ε (`refine.eps`) grow ([`crate::bezier::fit_boundary`]). Default 4
+    /// (measured on egea_4500 when a vertex pulled its nearest sample and no pull grew:
+    /// Hausdorff 6.2e-3 × diagonal with 1, 5.2e-3 with 4, 5.0e-3 with 8; 6.8e-3 one-sided;
+    /// now 3.9e-3 with 4). Range [0, 100].
     pub fit_vertex_weight: f64,
     /// Budget of Bézier elements (`extract_bezier`): the extraction stops with a named error
     /// ([`crate::tspline::TSplineError::TooManyBezier`]) as soon as the Step-A boxes and the
@@ -177,13 +180,15 @@ impl SplineConfig {
         }
     }
 
-    /// The boundary fitting's parameters.
-    pub fn boundary_fit(&self) -> crate::bezier::fit_boundary::BoundaryFit {
+    /// The boundary fitting's parameters; it aims to bring the boundary within `eps`
+    /// (× the diagonal; `refine.eps`).
+    pub fn boundary_fit(&self, eps: f64) -> crate::bezier::fit_boundary::BoundaryFit {
         crate::bezier::fit_boundary::BoundaryFit {
             iterations: self.fit_iterations,
             samples: self.fit_samples as usize,
             tolerance: self.fit_tolerance,
             vertex_weight: self.fit_vertex_weight,
+            target: eps,
         }
     }
 

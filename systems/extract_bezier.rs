@@ -11,9 +11,10 @@
 //! w^b = Σ w_i M[i,·] and w^b P^b = Σ w_i M[i,·] C_i with weights 1 and control points = the
 //! optimised T-mesh nodes, after the boundary fitting ([`crate::bezier::fit_boundary`],
 //! `spline.fit_iterations` > 0: the boundary copies move so that the boundary surface lies on
-//! the input mesh) and the control-point optimisation ([`crate::bezier::optimize`]: the
-//! global untangling of [`crate::bezier::untangle`], `spline.untangle_rounds` > 0, then the
-//! per-node LP sweeps, `spline.optimize_sweeps` > 0) has moved interior ones to raise the
+//! the input mesh, aiming within ε = `refine.eps` on both sides) and the control-point
+//! optimisation ([`crate::bezier::optimize`]: the global untangling of
+//! [`crate::bezier::untangle`], `spline.untangle_rounds` > 0, then the per-node LP sweeps,
+//! `spline.optimize_sweeps` > 0) has moved interior ones to raise the
 //! worst sample scaled Jacobian of the Bézier elements (boundary copies stay).
 //!
 //! After each optimisation pass the certificate of `certify_jacobians`
@@ -154,7 +155,7 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
         &mut control,
         &movable,
         &target,
-        &ctx.config.spline.boundary_fit(),
+        &ctx.config.spline.boundary_fit(ctx.config.refine.eps),
     );
     let mut boundary = boundary;
     clock.lap("boundary fit");

@@ -429,16 +429,21 @@ fn egea_spline_is_certified_positive_at_the_defaults() {
     assert_eq!(report.negative, 0, "{report:?}");
     assert_eq!(report.certified_positive, report.elements, "{report:?}");
     assert!(report.worst >= 0.2, "{}", report.worst);
-    // The boundary fitting ran and brought the boundary to about ε = 0.005 × diagonal
-    // (without it: Hausdorff 1.2e-2, volume −1.75 %; the fit's samples start at 9.6e-3).
+    // The boundary fitting ran and brought the boundary within ε = 0.005 × diagonal, both
+    // ways (without it: Hausdorff 1.2e-2, volume −1.75 %; the fit's samples start at 9.6e-3
+    // from the mesh, the mesh's vertices at 1.1e-2 from them; plain least squares without the
+    // growing pulls: Hausdorff 5.19e-3, at the nose's tip).
     let b = fit.boundary;
     let f = report.fidelity;
     eprintln!("egea_4500 boundary fitting: {b:?}\nfidelity: {f:?}");
     assert!(b.fitted_points > 0 && b.iterations > 0, "{b:?}");
     assert!(b.max_after < 0.5 * b.max_before, "{b:?}");
     assert!(b.mean_after < 0.5 * b.mean_before, "{b:?}");
-    assert!(f.hausdorff < 0.006, "{f:?}");
+    assert!(b.mesh_max_after < 0.5 * b.mesh_max_before, "{b:?}");
+    assert!(b.reweighted > 0, "{b:?}");
+    assert!(f.hausdorff <= e.config().refine.eps, "{f:?}");
     assert!(f.solid_to_mesh_max <= b.max_after * 1.2, "{f:?} {b:?}");
+    assert!(f.mesh_to_solid_max <= b.mesh_max_after * 1.2, "{f:?} {b:?}");
     assert!(f.volume_error.abs() < 2e-3, "{f:?}");
     // The Gauss points are among the optimiser's samples.
     assert!(
