@@ -408,18 +408,16 @@ pub fn fit_boundary(
     // A pull grows while its distance exceeds the threshold (measured against a fixed level
     // rather than half the current two-sided maximum, Lawson-style: egea_4500 Hausdorff
     // 3.9e-3 against 4.3e-3).
-    let grow = |multiplier: &mut f64, d: f64| -> bool {
+    // Multipliers never shrink, so a pull has grown exactly when its multiplier is above 1.
+    let grow = |multiplier: &mut f64, d: f64| {
         if threshold > 0.0 && d > threshold && *multiplier < MAX_REWEIGHT {
             *multiplier = (*multiplier * (d / threshold).min(2.0)).min(MAX_REWEIGHT);
-            true
-        } else {
-            false
         }
     };
     let mut sample_pull = vec![1.0f64; rows.len()];
     let mut vertex_pull = vec![1.0f64; positions.len()];
-    let mut grown = (vec![false; rows.len()], vec![false; positions.len()]);
-    let mut best: Option<(f64, f64, f64, f64, u32, Vec<DVec3>)> = None;
+    // (sample max, sample mean, mesh max, iteration, fitted points) of the kept iterate.
+    let mut best: Option<(f64, f64, f64, u32, Vec<DVec3>)> = None;
     for it in 0..=cfg.iterations {
         let surface = par::map_range(rows.len(), |k| rows.point(k, control));
         let foot = par::map(&surface, |&s| grid.nearest(s));
@@ -453,14 +451,14 @@ pub fn fit_boundary(
         // Each sample's pull: its residual towards its foot point and its weight.
         let mut pull: Vec<(DVec3, f64)> = Vec::with_capacity(rows.len());
         for (k, (&(dk, q), &s)) in foot.iter().zip(&surface).enumerate() {
-            grown.0[k] |= grow(&mut sample_pull[k], dk);
+            grow(&mut sample_pull[k], dk);
             pull.push((sample_pull[k] * (q - s), sample_pull[k]));
         }
         // Every mesh vertex pulls the sampled surface at its foot point, shared among the
         // triangle's samples by the barycentric coordinates, so features the samples' foot
         // points never reach (tips, sharp edges) are fitted too.
         for &(vi, r, tri, bary) in &vertex_feet {
-            grown.1[vi] |= grow(&mut vertex_pull[vi], r.length());
+            grow(&mut vertex_pull[vi], r.length());
             let w = cfg.vertex_weight * vertex_pull[vi];
             for (&k, &b) in tri.iter().zip(&bary) {
                 if b > 0.0 {
@@ -476,9 +474,9 @@ pub fn fit_boundary(
             report.mesh_max_before = mesh_max / diagonal;
         }
         let both = max.max(mesh_max);
-        if best.as_ref().is_none_or(|b| both < b.0) {
+        if best.as_ref().is_none_or(|b| both < b.0.max(b.2)) {
             let points = fitted.iter().map(|&f| control[f as usize]).collect();
-            best = Some((both, max, mean, mesh_max, it, points));
+            best = Some((max, mean, mesh_max, it, points));
         }
         if it == cfg.iterations || both <= cfg.tolerance * diagonal {
             break;
@@ -502,7 +500,7 @@ pub fn fit_boundary(
         }
         report.iterations = it + 1;
     }
-    if let Some((_, max, mean, mesh_max, kept, points)) = best {
+    if let Some((max, mean, mesh_max, kept, points)) = best {
         for (&f, p) in fitted.iter().zip(points) {
             control[f as usize] = p;
         }
@@ -511,7 +509,11 @@ pub fn fit_boundary(
         report.mesh_max_after = mesh_max / diagonal;
         report.kept = kept;
     }
-    report.reweighted = (grown.0.iter().chain(&grown.1).filter(|&&g| g).count()) as u64;
+    report.reweighted = sample_pull
+        .iter()
+        .chain(&vertex_pull)
+        .filter(|&&m| m > 1.0)
+        .count() as u64;
     let (moved, largest) = moved_points(control, &start, |_| true);
     report.fitted_points = moved;
     report.max_displacement = largest / diagonal;
