@@ -18,8 +18,7 @@
 use std::time::Instant;
 
 use anyhow::Context;
-use tsolid::bezier::optimize::{SampleData, SplineCell};
-use tsolid::components::{BezierCell, BezierOperator};
+use tsolid::bezier::optimize::SampleData;
 use tsolid::systems::extract_bezier::{
     certificate_repair, failing_elements, movable_functions, optimize_passes, PassProblem,
     CERTIFICATE_REPAIR,
@@ -55,20 +54,8 @@ fn main() -> anyhow::Result<()> {
         }
     }
     let engine = Engine::load_state(std::fs::File::open(&path).context(path)?)?;
-    let mut ops: Vec<(u32, BezierOperator)> = engine
-        .world()
-        .query::<(&BezierCell, &BezierOperator)>()
-        .iter()
-        .map(|(c, o)| (c.order, o.clone()))
-        .collect();
-    ops.sort_by_key(|o| o.0);
-    let cells: Vec<SplineCell<'_>> = ops
-        .iter()
-        .map(|(_, o)| SplineCell {
-            functions: &o.functions,
-            operator: &o.operator,
-        })
-        .collect();
+    let ops = tsolid::bezier::optimize::operators_in_order(engine.world());
+    let cells = tsolid::bezier::optimize::operator_cells(&ops);
     let res = engine.resources();
     let model = res.tspline.as_ref().context("no T-spline in the state")?;
     let qm = res.quality_mesh.as_ref().context("no quality mesh")?;

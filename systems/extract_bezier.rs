@@ -33,7 +33,11 @@
 //! points moving jointly, boundary copies sliding along the input mesh), then the
 //! certificate repair of [`crate::bezier::repair`] (one point at a time on det J's Bernstein
 //! coefficients, no certified element losing its certificate); diagnostic
-//! `certificate_repair` gives the counts. A re-run replaces the previous Bézier entities.
+//! `certificate_repair` gives the counts. Last, [`advance_retreated`] moves the boundary
+//! points the retreats put back towards their fit again wherever no element of their
+//! support loses its certificate or falls below min(its Gauss-point worst,
+//! `spline.optimize_target`) (diagnostic `boundary_advance`). A re-run replaces the previous
+//! Bézier entities.
 //!
 //! Cost: O(Bézier elements · IEN · 64), parallel per element, plus one certificate of every
 //! element per pass after the first. Progress: ticks per zone element
@@ -44,13 +48,16 @@ use hecs::Entity;
 
 use crate::access::Data;
 use crate::bezier::fit_boundary::{fit_boundary, BoundaryFitReport, TargetMesh, MAX_RETREATS};
-use crate::bezier::jacobian::witnesses;
+use crate::bezier::jacobian::{
+    cancelled_or_as_is, certify, gauss_scaled_jacobians, witnesses, CertificateClass,
+};
 use crate::bezier::lattice::{untangle_lattice, LatticeOutcome, LatticeUntangle, Slide};
 use crate::bezier::optimize::{
     moved_points, optimize_control_points, ControlNet, FitConfig, FitReport, SampleData,
     SplineCell, MAX_WITNESSES,
 };
 use crate::bezier::repair::{repair_certificates, RepairOutcome};
+use crate::bezier::RationalBezier;
 use crate::components::{BezierCell, BezierGeometry, BezierOperator};
 use crate::config::Config;
 use crate::error::StageError;
@@ -158,6 +165,7 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
         &ctx.config.spline.boundary_fit(ctx.config.refine.eps),
     );
     let mut boundary = boundary;
+    let fitted = control.clone();
     clock.lap("boundary fit");
     let mut samples = SampleData::new(&cells, &weights, &control);
     clock.lap("samples");
@@ -181,6 +189,10 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
         &mut clock,
     );
     let mut diagnostics = Vec::new();
+    // The boundary points the retreats moved (the lattice untangling below may slide others).
+    let retreated: Vec<usize> = (0..control.len())
+        .filter(|&f| !movable[f] && control[f] != fitted[f])
+        .collect();
     if problem.optimising() {
         let failing = checked.unwrap_or_else(|| {
             failing_elements(&cells, &weights, &control, problem.depth())
@@ -214,6 +226,20 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
                 ),
             ));
         }
+    }
+    if !retreated.is_empty() {
+        let (advanced, full) = advance_retreated(&problem, &mut control, &fitted, &retreated);
+        clock.lap("advance");
+        diagnostics.push(Diagnostic::new(
+            "boundary_advance",
+            format!(
+                "{advanced} of the {} boundary points the retreats moved went back towards \
+                 their fit ({full} of them all the way) without an element of their support \
+                 losing its certificate or falling below min(its Gauss-point worst, \
+                 spline.optimize_target)",
+                retreated.len()
+            ),
+        ));
     }
     // Over all passes: which control points differ from the T-mesh nodes.
     boundary.fitted_points = moved_points(&control, &tmesh_control, |f| !movable[f]).0;
@@ -418,6 +444,95 @@ pub fn optimize_passes(
         }
     }
     (report, passes, checked)
+}
+
+/// Steps of [`advance_retreated`], as fractions of the way from a point's position to its fit.
+pub const ADVANCE_STEPS: [f64; 3] = [1.0, 0.5, 0.25];
+
+/// After the passes and the repair: each boundary point of `retreated` (ascending) tries to go
+/// back towards its fitted position `fitted` ([`ADVANCE_STEPS`], the first that holds is
+/// kept), where no element of its support that the certificate proves positive loses that,
+/// and none falls below the smaller of its Gauss-point worst and `spline.optimize_target`
+/// (Gauss–Seidel: each point sees the moves before it). The retreats put whole elements'
+/// fitted points back at once; once the interior has moved, many of them can return (on
+/// bunny_4833 the retreats took the boundary from 3.8e-3 to 1.8e-2 of the diagonal from the
+/// mesh). Returns how many points moved and how many of them reached their fit.
+pub fn advance_retreated(
+    p: &PassProblem<'_>,
+    control: &mut [DVec3],
+    fitted: &[DVec3],
+    retreated: &[usize],
+) -> (u64, u64) {
+    let incident = crate::bezier::optimize::incidence(p.cells, control.len());
+    let depth = p.depth();
+    let target = p.config.spline.optimize_target;
+    // Per element: its Gauss-point worst and its element with zero faces cancelled (None:
+    // no rational form), then the certificate's class.
+    let gauss = |e: usize, control: &[DVec3]| {
+        p.cells[e].rational(p.weights, control, None).ok().map(|b| {
+            let b = cancelled_or_as_is(&b);
+            let g = gauss_scaled_jacobians(&b)
+                .into_iter()
+                .fold(f64::INFINITY, f64::min);
+            (g, b)
+        })
+    };
+    let class = |b: &RationalBezier| certify(b, depth).class;
+    // Gauss worst and class of the elements seen so far, at the current control points.
+    let mut known: Vec<Option<(f64, CertificateClass)>> = vec![None; p.cells.len()];
+    let (mut advanced, mut full) = (0u64, 0u64);
+    for &f in retreated {
+        let start = control[f];
+        if start == fitted[f] {
+            continue;
+        }
+        let support: Vec<usize> = incident[f].iter().map(|&(e, _)| e as usize).collect();
+        let unknown: Vec<usize> = support
+            .iter()
+            .copied()
+            .filter(|&e| known[e].is_none())
+            .collect();
+        let measured = par::map(&unknown, |&e| {
+            gauss(e, control).map(|(g, b)| (g, class(&b)))
+        });
+        for (&e, m) in unknown.iter().zip(measured) {
+            // An element without a rational form counts as not certified with worst −∞.
+            known[e] = Some(m.unwrap_or((f64::NEG_INFINITY, CertificateClass::NotCertified)));
+        }
+        for (k, &t) in ADVANCE_STEPS.iter().enumerate() {
+            control[f] = start + t * (fitted[f] - start);
+            // The Gauss points first (cheap), then the certificates of the certified.
+            let trial = par::map(&support, |&e| gauss(e, control));
+            let before =
+                |e: usize| known[e].unwrap_or((f64::NEG_INFINITY, CertificateClass::NotCertified));
+            let gauss_holds = support.iter().zip(&trial).all(|(&e, g)| {
+                g.as_ref()
+                    .is_some_and(|(g, _)| *g >= before(e).0.min(target))
+            });
+            let classes = if gauss_holds {
+                par::map(&trial, |g| g.as_ref().map(|(_, b)| class(b)))
+            } else {
+                Vec::new()
+            };
+            let holds = gauss_holds
+                && support.iter().zip(&classes).all(|(&e, c)| {
+                    before(e).1 != CertificateClass::CertifiedPositive
+                        || *c == Some(CertificateClass::CertifiedPositive)
+                });
+            if holds {
+                for ((&e, g), c) in support.iter().zip(&trial).zip(&classes) {
+                    if let (Some((g, _)), Some(c)) = (g, c) {
+                        known[e] = Some((*g, *c));
+                    }
+                }
+                advanced += 1;
+                full += u64::from(k == 0);
+                break;
+            }
+            control[f] = start;
+        }
+    }
+    (advanced, full)
 }
 
 /// Rounds of the certificate repair at most ([`crate::bezier::repair`]).

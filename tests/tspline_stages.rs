@@ -301,26 +301,14 @@ fn spline_stages_agree_with_the_tmesh_and_with_each_other() {
 /// moved spline (a subset of the untangler's samples) are positive.
 #[test]
 fn the_spline_untangling_repairs_folded_interior_control_points() {
-    use tsolid::bezier::optimize::{ControlNet, SplineCell};
+    use tsolid::bezier::optimize::ControlNet;
     use tsolid::bezier::untangle::{untangle_control_points, SplineUntangle};
     let e = engine();
     let res = e.resources();
     let model = res.tspline.as_ref().expect("build_tspline ran");
     let qm = res.quality_mesh.as_ref().expect("pillow ran");
-    let mut cells: Vec<(u32, BezierOperator)> = e
-        .world()
-        .query::<(&BezierCell, &BezierOperator)>()
-        .iter()
-        .map(|(c, op)| (c.order, op.clone()))
-        .collect();
-    cells.sort_by_key(|c| c.0);
-    let views: Vec<SplineCell<'_>> = cells
-        .iter()
-        .map(|(_, op)| SplineCell {
-            functions: &op.functions,
-            operator: &op.operator,
-        })
-        .collect();
+    let cells = tsolid::bezier::optimize::operators_in_order(e.world());
+    let views = tsolid::bezier::optimize::operator_cells(&cells);
     let incident = tsolid::bezier::optimize::incidence(&views, model.control_index.len());
     let movable: Vec<bool> = model
         .control_index
@@ -349,7 +337,7 @@ fn the_spline_untangling_repairs_folded_interior_control_points() {
     let gauss_negative = |control: &[DVec3]| {
         cells
             .iter()
-            .filter(|(_, op)| {
+            .filter(|op| {
                 let rows: Vec<DVec3> = op.functions.iter().map(|&f| control[f as usize]).collect();
                 let w = vec![1.0; rows.len()];
                 let b = tsolid::bezier::RationalBezier::from_extraction(&op.operator, &w, &rows)
@@ -648,4 +636,102 @@ fn the_spline_stages_time_their_phases() {
     assert!(row["phases"][0]["seconds"]
         .as_f64()
         .is_some_and(|s| s >= 0.0));
+}
+
+/// `advance_retreated` on the coarse duck with the boundary fit: every fitted boundary point
+/// is put back on its T-mesh node (a full retreat of all of them), then advanced towards its
+/// fit. Points move, none is moved past its fit, no element the certificate proves positive
+/// loses that, and no element falls below the smaller of its Gauss-point worst and the
+/// target.
+#[test]
+fn retreated_boundary_points_advance_without_losing_a_certificate() {
+    use tsolid::bezier::jacobian::classify;
+    use tsolid::bezier::optimize::operator_cells;
+    use tsolid::systems::extract_bezier::{advance_retreated, movable_functions, PassProblem};
+    let e = engine_with(|_| {});
+    let res = e.resources();
+    let model = res.tspline.as_ref().expect("build_tspline ran");
+    let qm = res.quality_mesh.as_ref().expect("pillow ran");
+    let fit = res.spline_fit.as_ref().expect("extract_bezier ran");
+    let ops = tsolid::bezier::optimize::operators_in_order(e.world());
+    let cells = operator_cells(&ops);
+    let tmesh = model.control_points(e.world(), qm).expect("control points");
+    let movable = movable_functions(model, qm);
+    let weights = vec![1.0; tmesh.len()];
+    let config = e.config().clone();
+    let problem = PassProblem {
+        qm,
+        model,
+        cells: &cells,
+        movable: &movable,
+        weights: &weights,
+        tmesh_control: &tmesh,
+        diagonal: res.input_mesh.diagonal(),
+        config: &config,
+        max_passes: 1,
+    };
+    let fitted = fit.control.clone();
+    let retreated: Vec<usize> = (0..fitted.len())
+        .filter(|&f| !movable[f] && fitted[f] != tmesh[f])
+        .collect();
+    assert!(retreated.len() > 20, "{} fitted points", retreated.len());
+    let mut control = fitted.clone();
+    for &f in &retreated {
+        control[f] = tmesh[f];
+    }
+    let depth = config.jacobians.certificate_depth;
+    let quality = |control: &[DVec3]| -> Vec<(f64, CertificateClass)> {
+        cells
+            .iter()
+            .map(|c| {
+                classify(
+                    &c.rational(&weights, control, None).expect("element"),
+                    depth,
+                )
+            })
+            .collect()
+    };
+    let before = quality(&control);
+    let start = control.clone();
+    let (advanced, full) = advance_retreated(&problem, &mut control, &fitted, &retreated);
+    eprintln!(
+        "advanced {advanced} of {} retreated points ({full} all the way)",
+        retreated.len()
+    );
+    assert!(advanced > 0 && full <= advanced, "{advanced} {full}");
+    let after = quality(&control);
+    let target = config.spline.optimize_target;
+    for (e, (b, a)) in before.iter().zip(&after).enumerate() {
+        if b.1 == CertificateClass::CertifiedPositive {
+            assert_eq!(
+                a.1,
+                CertificateClass::CertifiedPositive,
+                "element {e} lost it"
+            );
+        }
+        assert!(a.0 >= b.0.min(target), "element {e}: {} -> {}", b.0, a.0);
+    }
+    let mut moved = 0;
+    for f in 0..control.len() {
+        if !retreated.contains(&f) {
+            assert_eq!(control[f], start[f], "point {f} is not a retreated one");
+            continue;
+        }
+        // On the segment from the retreated position to the fit, at one of the steps.
+        let (d, s) = (fitted[f] - start[f], control[f] - start[f]);
+        let t = s.dot(d) / d.length_squared();
+        assert!(
+            (s - t * d).length() <= 1e-12 * d.length(),
+            "point {f} left its segment"
+        );
+        assert!(
+            t.abs() < 1e-12
+                || (t - 1.0).abs() < 1e-12
+                || (t - 0.5).abs() < 1e-12
+                || (t - 0.25).abs() < 1e-12,
+            "point {f} at t = {t}"
+        );
+        moved += usize::from(control[f] != start[f]);
+    }
+    assert_eq!(moved as u64, advanced);
 }

@@ -110,6 +110,31 @@ pub fn cells(elements: &[crate::tspline::BezierElement]) -> Vec<SplineCell<'_>> 
     elements.iter().map(SplineCell::of).collect()
 }
 
+/// The operators of the Bézier entities of `world` in element order
+/// ([`crate::components::BezierCell::order`]), for [`operator_cells`].
+pub fn operators_in_order(world: &hecs::World) -> Vec<crate::components::BezierOperator> {
+    let mut ops: Vec<(u32, crate::components::BezierOperator)> = world
+        .query::<(
+            &crate::components::BezierCell,
+            &crate::components::BezierOperator,
+        )>()
+        .iter()
+        .map(|(c, o)| (c.order, o.clone()))
+        .collect();
+    ops.sort_by_key(|o| o.0);
+    ops.into_iter().map(|o| o.1).collect()
+}
+
+/// The optimiser's view of stored Bézier operators.
+pub fn operator_cells(ops: &[crate::components::BezierOperator]) -> Vec<SplineCell<'_>> {
+    ops.iter()
+        .map(|o| SplineCell {
+            functions: &o.functions,
+            operator: &o.operator,
+        })
+        .collect()
+}
+
 /// Incidence of `cells`: per function (`n_functions` of them), its (element, row) pairs in
 /// element order; ids at or past `n_functions` are left out.
 pub fn incidence(cells: &[SplineCell<'_>], n_functions: usize) -> Vec<Vec<(u32, u32)>> {
