@@ -215,6 +215,7 @@ pub static KNOWN_CODES: &[&str] = &[
     "tspline_holonomy",
     "bezier_inverted",
     "certificate_repair",
+    "boundary_advance",
 ];
 
 /// The longest diagnostic code a state file may hold.
