@@ -48,9 +48,7 @@ use hecs::Entity;
 
 use crate::access::Data;
 use crate::bezier::fit_boundary::{fit_boundary, BoundaryFitReport, TargetMesh, MAX_RETREATS};
-use crate::bezier::jacobian::{
-    cancelled_or_as_is, certify, gauss_scaled_jacobians, witnesses, CertificateClass,
-};
+use crate::bezier::jacobian::{certify, gauss_worst_cancelled, witnesses, CertificateClass};
 use crate::bezier::lattice::{untangle_lattice, LatticeOutcome, LatticeUntangle, Slide};
 use crate::bezier::optimize::{
     moved_points, optimize_control_points, ControlNet, FitConfig, FitReport, SampleData,
@@ -469,15 +467,14 @@ pub fn advance_retreated(
     // Per element: its Gauss-point worst and its element with zero faces cancelled (None:
     // no rational form), then the certificate's class.
     let gauss = |e: usize, control: &[DVec3]| {
-        p.cells[e].rational(p.weights, control, None).ok().map(|b| {
-            let b = cancelled_or_as_is(&b);
-            let g = gauss_scaled_jacobians(&b)
-                .into_iter()
-                .fold(f64::INFINITY, f64::min);
-            (g, b)
-        })
+        p.cells[e]
+            .rational(p.weights, control, None)
+            .ok()
+            .map(|b| gauss_worst_cancelled(&b))
     };
     let class = |b: &RationalBezier| certify(b, depth).class;
+    // An element without a rational form counts as not certified with worst −∞.
+    const UNMEASURED: (f64, CertificateClass) = (f64::NEG_INFINITY, CertificateClass::NotCertified);
     // Gauss worst and class of the elements seen so far, at the current control points.
     let mut known: Vec<Option<(f64, CertificateClass)>> = vec![None; p.cells.len()];
     let (mut advanced, mut full) = (0u64, 0u64);
@@ -496,15 +493,13 @@ pub fn advance_retreated(
             gauss(e, control).map(|(g, b)| (g, class(&b)))
         });
         for (&e, m) in unknown.iter().zip(measured) {
-            // An element without a rational form counts as not certified with worst −∞.
-            known[e] = Some(m.unwrap_or((f64::NEG_INFINITY, CertificateClass::NotCertified)));
+            known[e] = Some(m.unwrap_or(UNMEASURED));
         }
         for (k, &t) in ADVANCE_STEPS.iter().enumerate() {
             control[f] = start + t * (fitted[f] - start);
             // The Gauss points first (cheap), then the certificates of the certified.
             let trial = par::map(&support, |&e| gauss(e, control));
-            let before =
-                |e: usize| known[e].unwrap_or((f64::NEG_INFINITY, CertificateClass::NotCertified));
+            let before = |e: usize| known[e].unwrap_or(UNMEASURED);
             let gauss_holds = support.iter().zip(&trial).all(|(&e, g)| {
                 g.as_ref()
                     .is_some_and(|(g, _)| *g >= before(e).0.min(target))

@@ -315,11 +315,18 @@ pub fn certify(element: &RationalBezier, max_depth: u32) -> Certificate {
 /// faces cancelled ([`RationalBezier::cancel_zero_faces`]; the element as it is when that
 /// fails).
 pub fn classify(element: &RationalBezier, max_depth: u32) -> (f64, CertificateClass) {
+    let (gauss, element) = gauss_worst_cancelled(element);
+    (gauss, certify(&element, max_depth).class)
+}
+
+/// The first half of [`classify`]: the worst Gauss-point scaled Jacobian of the element with
+/// its zero-weight faces cancelled, and that element (for the certificate, when wanted).
+pub fn gauss_worst_cancelled(element: &RationalBezier) -> (f64, RationalBezier) {
     let element = cancelled_or_as_is(element);
     let gauss = gauss_scaled_jacobians(&element)
         .into_iter()
         .fold(f64::INFINITY, f64::min);
-    (gauss, certify(&element, max_depth).class)
+    (gauss, element)
 }
 
 /// The element with its zero-weight boundary faces cancelled
