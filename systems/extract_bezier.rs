@@ -34,7 +34,8 @@
 //! certificate repair of [`crate::bezier::repair`] (one point at a time on det J's Bernstein
 //! coefficients, no certified element losing its certificate); diagnostic
 //! `certificate_repair` gives the counts. Last, [`advance_retreated`] moves the boundary
-//! points the retreats put back towards their fit again wherever no element of their
+//! points the retreats put back towards their fit again (alone, or carrying their movable
+//! control-net neighbours) wherever no element of their
 //! support loses its certificate or falls below min(its Gauss-point worst,
 //! `spline.optimize_target`) (diagnostic `boundary_advance`). A re-run replaces the previous
 //! Bézier entities.
@@ -226,16 +227,19 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
         }
     }
     if !retreated.is_empty() {
-        let (advanced, full) = advance_retreated(&problem, &mut control, &fitted, &retreated);
+        let a = advance_retreated(&problem, &mut control, &fitted, &retreated);
         clock.lap("advance");
         diagnostics.push(Diagnostic::new(
             "boundary_advance",
             format!(
-                "{advanced} of the {} boundary points the retreats moved went back towards \
-                 their fit ({full} of them all the way) without an element of their support \
-                 losing its certificate or falling below min(its Gauss-point worst, \
-                 spline.optimize_target)",
-                retreated.len()
+                "{} of the {} boundary points the retreats moved went back towards their fit \
+                 ({} of them all the way, {} carrying their interior neighbours) without an \
+                 element of their support losing its certificate or falling below min(its \
+                 Gauss-point worst, spline.optimize_target)",
+                a.advanced,
+                retreated.len(),
+                a.full,
+                a.carried
             ),
         ));
     }
@@ -451,19 +455,24 @@ pub const ADVANCE_STEPS: [f64; 3] = [1.0, 0.5, 0.25];
 /// back towards its fitted position `fitted` ([`ADVANCE_STEPS`], the first that holds is
 /// kept), where no element of its support that the certificate proves positive loses that,
 /// and none falls below the smaller of its Gauss-point worst and `spline.optimize_target`
-/// (Gauss–Seidel: each point sees the moves before it). The retreats put whole elements'
-/// fitted points back at once; once the interior has moved, many of them can return (on
-/// bunny_4833 the retreats took the boundary from 3.8e-3 to 1.8e-2 of the diagonal from the
-/// mesh). Returns how many points moved and how many of them reached their fit.
+/// (Gauss–Seidel: each point sees the moves before it). At each step the point first moves
+/// alone; when that does not hold, its movable control-net neighbours (for a boundary copy,
+/// the node it was pillowed from) move with it by the same displacement, so the pillow hexes
+/// under it are carried instead of stretched, under the same rule over the union of the
+/// supports. The retreats put whole elements' fitted points back at once; once the interior
+/// has moved, many of them can return (on bunny_4833 the retreats took the boundary from
+/// 3.8e-3 to 1.8e-2 of the diagonal from the mesh). Returns how many points moved, how many
+/// of them reached their fit, and how many moved with their neighbours.
 pub fn advance_retreated(
     p: &PassProblem<'_>,
     control: &mut [DVec3],
     fitted: &[DVec3],
     retreated: &[usize],
-) -> (u64, u64) {
+) -> AdvanceOutcome {
     let incident = crate::bezier::optimize::incidence(p.cells, control.len());
     let depth = p.depth();
     let target = p.config.spline.optimize_target;
+    let carried = carried_neighbours(p, retreated);
     // Per element: its Gauss-point worst and its element with zero faces cancelled (None:
     // no rational form), then the certificate's class.
     let gauss = |e: usize, control: &[DVec3]| {
@@ -477,15 +486,34 @@ pub fn advance_retreated(
     const UNMEASURED: (f64, CertificateClass) = (f64::NEG_INFINITY, CertificateClass::NotCertified);
     // Gauss worst and class of the elements seen so far, at the current control points.
     let mut known: Vec<Option<(f64, CertificateClass)>> = vec![None; p.cells.len()];
-    let (mut advanced, mut full) = (0u64, 0u64);
-    for &f in retreated {
+    let mut out = AdvanceOutcome::default();
+    for (&f, neighbours) in retreated.iter().zip(&carried) {
         let start = control[f];
         if start == fitted[f] {
             continue;
         }
-        let support: Vec<usize> = incident[f].iter().map(|&(e, _)| e as usize).collect();
-        let unknown: Vec<usize> = support
-            .iter()
+        let support_of = |points: &[usize]| -> Vec<usize> {
+            let mut s: Vec<usize> = points
+                .iter()
+                .flat_map(|&g| incident[g].iter().map(|&(e, _)| e as usize))
+                .collect();
+            s.sort_unstable();
+            s.dedup();
+            s
+        };
+        let alone = [f];
+        let mut group = vec![f];
+        group.extend_from_slice(neighbours);
+        let groups: Vec<&[usize]> = if neighbours.is_empty() {
+            vec![&alone]
+        } else {
+            vec![&alone, &group]
+        };
+        let supports: Vec<Vec<usize>> = groups.iter().map(|g| support_of(g)).collect();
+        let unknown: Vec<usize> = supports
+            .last()
+            .into_iter()
+            .flatten()
             .copied()
             .filter(|&e| known[e].is_none())
             .collect();
@@ -495,39 +523,97 @@ pub fn advance_retreated(
         for (&e, m) in unknown.iter().zip(measured) {
             known[e] = Some(m.unwrap_or(UNMEASURED));
         }
-        for (k, &t) in ADVANCE_STEPS.iter().enumerate() {
-            control[f] = start + t * (fitted[f] - start);
-            // The Gauss points first (cheap), then the certificates of the certified.
-            let trial = par::map(&support, |&e| gauss(e, control));
-            let before = |e: usize| known[e].unwrap_or(UNMEASURED);
-            let gauss_holds = support.iter().zip(&trial).all(|(&e, g)| {
-                g.as_ref()
-                    .is_some_and(|(g, _)| *g >= before(e).0.min(target))
-            });
-            let classes = if gauss_holds {
-                par::map(&trial, |g| g.as_ref().map(|(_, b)| class(b)))
-            } else {
-                Vec::new()
-            };
-            let holds = gauss_holds
-                && support.iter().zip(&classes).all(|(&e, c)| {
-                    before(e).1 != CertificateClass::CertifiedPositive
-                        || *c == Some(CertificateClass::CertifiedPositive)
-                });
-            if holds {
-                for ((&e, g), c) in support.iter().zip(&trial).zip(&classes) {
-                    if let (Some((g, _)), Some(c)) = (g, c) {
-                        known[e] = Some((*g, *c));
-                    }
+        let starts: Vec<DVec3> = group.iter().map(|&g| control[g]).collect();
+        'steps: for (k, &t) in ADVANCE_STEPS.iter().enumerate() {
+            let delta = t * (fitted[f] - start);
+            for (points, support) in groups.iter().zip(&supports) {
+                for &g in points.iter() {
+                    control[g] += delta;
                 }
-                advanced += 1;
-                full += u64::from(k == 0);
-                break;
+                // The Gauss points first (cheap), then the certificates of the certified.
+                let trial = par::map(support, |&e| gauss(e, control));
+                let before = |e: usize| known[e].unwrap_or(UNMEASURED);
+                let gauss_holds = support.iter().zip(&trial).all(|(&e, g)| {
+                    g.as_ref()
+                        .is_some_and(|(g, _)| *g >= before(e).0.min(target))
+                });
+                let classes = if gauss_holds {
+                    par::map(&trial, |g| g.as_ref().map(|(_, b)| class(b)))
+                } else {
+                    Vec::new()
+                };
+                let holds = gauss_holds
+                    && support.iter().zip(&classes).all(|(&e, c)| {
+                        before(e).1 != CertificateClass::CertifiedPositive
+                            || *c == Some(CertificateClass::CertifiedPositive)
+                    });
+                if holds {
+                    for ((&e, g), c) in support.iter().zip(&trial).zip(&classes) {
+                        if let (Some((g, _)), Some(c)) = (g, c) {
+                            known[e] = Some((*g, *c));
+                        }
+                    }
+                    out.advanced += 1;
+                    out.full += u64::from(k == 0);
+                    out.carried += u64::from(points.len() > 1);
+                    break 'steps;
+                }
+                for (&g, &s) in group.iter().zip(&starts) {
+                    control[g] = s;
+                }
             }
-            control[f] = start;
         }
     }
-    (advanced, full)
+    out
+}
+
+/// What [`advance_retreated`] did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct AdvanceOutcome {
+    /// Points that moved towards their fit.
+    pub advanced: u64,
+    /// Of them, points that reached it.
+    pub full: u64,
+    /// Of them, points that moved with their movable control-net neighbours.
+    pub carried: u64,
+}
+
+/// Per point of `retreated`: its movable control-net neighbours (spline order, ascending),
+/// the points [`advance_retreated`] carries with it.
+fn carried_neighbours(p: &PassProblem<'_>, retreated: &[usize]) -> Vec<Vec<usize>> {
+    let net = p.net();
+    // Net node → spline node.
+    let mut function = vec![usize::MAX; net.topology.n_nodes];
+    for (a, &i) in net.net_index.iter().enumerate() {
+        if let Some(slot) = function.get_mut(i as usize) {
+            *slot = a;
+        }
+    }
+    let mut slot = vec![usize::MAX; net.topology.n_nodes];
+    for (k, &f) in retreated.iter().enumerate() {
+        if let Some(&i) = net.net_index.get(f) {
+            if let Some(s) = slot.get_mut(i as usize) {
+                *s = k;
+            }
+        }
+    }
+    let mut out = vec![Vec::new(); retreated.len()];
+    for hex in &net.topology.hexes {
+        for [a, b] in crate::math::hex::EDGES {
+            let (a, b) = (hex[a as usize] as usize, hex[b as usize] as usize);
+            for (x, y) in [(a, b), (b, a)] {
+                let (k, g) = (slot[x], function[y]);
+                if k != usize::MAX && g != usize::MAX && p.movable.get(g) == Some(&true) {
+                    out[k].push(g);
+                }
+            }
+        }
+    }
+    for n in &mut out {
+        n.sort_unstable();
+        n.dedup();
+    }
+    out
 }
 
 /// Rounds of the certificate repair at most ([`crate::bezier::repair`]).

@@ -7,8 +7,10 @@ mod common;
 use std::collections::BTreeMap;
 
 use glam::DVec3;
+use tsolid::bezier::fidelity::{boundary_samples, FIDELITY_SAMPLES};
 use tsolid::bezier::CertificateClass;
 use tsolid::components::{BezierCell, BezierGeometry, BezierOperator, BezierQuality, ControlPoint};
+use tsolid::octree::surface_error::point_triangle_distance;
 use tsolid::{Config, Engine, StageId};
 
 /// The coarse duck without the boundary fitting: the control points start as the T-mesh
@@ -433,6 +435,53 @@ fn egea_spline_is_certified_positive_at_the_defaults() {
     assert!(f.solid_to_mesh_max <= b.max_after * 1.2, "{f:?} {b:?}");
     assert!(f.mesh_to_solid_max <= b.mesh_max_after * 1.2, "{f:?} {b:?}");
     assert!(f.volume_error.abs() < 2e-3, "{f:?}");
+    // The report says where each maximum is: the boundary point farthest from the mesh (in
+    // the hull of its element's Bézier points) and the mesh vertex farthest from the
+    // sampled boundary, each at the reported distance (brute force over all triangles).
+    let mesh = &res.input_mesh;
+    let diagonal = mesh.diagonal();
+    let tri =
+        |ps: &[DVec3], t: &[u32; 3]| [ps[t[0] as usize], ps[t[1] as usize], ps[t[2] as usize]];
+    let nearest = |q: DVec3, ps: &[DVec3], ts: &[[u32; 3]]| {
+        ts.iter()
+            .map(|t| {
+                let [a, b, c] = tri(ps, t);
+                point_triangle_distance(q, a, b, c)
+            })
+            .fold(f64::INFINITY, f64::min)
+    };
+    let far = DVec3::from_array(f.solid_to_mesh_point);
+    let d = nearest(far, &mesh.positions, &mesh.triangles) / diagonal;
+    assert!((d - f.solid_to_mesh_max).abs() <= 1e-12, "{d} {f:?}");
+    let mut elements: Vec<(u32, tsolid::bezier::RationalBezier)> = e
+        .world()
+        .query::<(&BezierCell, &BezierGeometry)>()
+        .iter()
+        .map(|(c, g)| (c.order, g.to_rational()))
+        .collect();
+    elements.sort_unstable_by_key(|c| c.0);
+    let elements: Vec<_> = elements.into_iter().map(|c| c.1).collect();
+    let host = &elements[f.solid_to_mesh_element];
+    let points: Vec<DVec3> = host
+        .weighted_points
+        .iter()
+        .zip(&host.weights)
+        .map(|(p, w)| *p / *w)
+        .collect();
+    let (lo, hi) = points.iter().fold(
+        (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+        |(lo, hi), &p| (lo.min(p), hi.max(p)),
+    );
+    let slack = 1e-12 * diagonal;
+    assert!(
+        far.cmpge(lo - slack).all() && far.cmple(hi + slack).all(),
+        "{far} outside element {} [{lo}, {hi}]",
+        f.solid_to_mesh_element
+    );
+    let samples = boundary_samples(&elements, FIDELITY_SAMPLES).expect("finite boundary");
+    let vertex = mesh.positions[f.mesh_to_solid_vertex];
+    let d = nearest(vertex, &samples.points, &samples.triangles) / diagonal;
+    assert!((d - f.mesh_to_solid_max).abs() <= 1e-12, "{d} {f:?}");
     // The Gauss points are among the optimiser's samples.
     assert!(
         report.worst >= r.worst_after - 1e-12,
@@ -642,9 +691,24 @@ fn the_spline_stages_time_their_phases() {
 /// is put back on its T-mesh node (a full retreat of all of them), then advanced towards its
 /// fit. Points move, none is moved past its fit, no element the certificate proves positive
 /// loses that, and no element falls below the smaller of its Gauss-point worst and the
-/// target.
+/// target; the only other points that move are movable ones (the interior neighbours a point
+/// carries with it).
 #[test]
 fn retreated_boundary_points_advance_without_losing_a_certificate() {
+    advance_from_full_retreat(1.0);
+}
+
+/// The same with every fit's displacement tripled: a point that cannot go alone carries its
+/// interior neighbours (the nodes it was pillowed from), under the same rule.
+#[test]
+fn a_boundary_point_that_cannot_advance_alone_carries_its_interior_neighbours() {
+    let a = advance_from_full_retreat(3.0);
+    assert!(a.carried > 0, "{a:?}");
+}
+
+/// Runs [`advance_retreated`] on the coarse duck after a full retreat of every fitted
+/// boundary point, towards the fit's displacement × `scale`, and checks the invariants.
+fn advance_from_full_retreat(scale: f64) -> tsolid::systems::extract_bezier::AdvanceOutcome {
     use tsolid::bezier::jacobian::classify;
     use tsolid::bezier::optimize::operator_cells;
     use tsolid::systems::extract_bezier::{advance_retreated, movable_functions, PassProblem};
@@ -670,7 +734,13 @@ fn retreated_boundary_points_advance_without_losing_a_certificate() {
         config: &config,
         max_passes: 1,
     };
-    let fitted = fit.control.clone();
+    let fitted: Vec<DVec3> = fit
+        .control
+        .iter()
+        .zip(&tmesh)
+        .enumerate()
+        .map(|(f, (&c, &t))| if movable[f] { c } else { t + scale * (c - t) })
+        .collect();
     let retreated: Vec<usize> = (0..fitted.len())
         .filter(|&f| !movable[f] && fitted[f] != tmesh[f])
         .collect();
@@ -693,12 +763,11 @@ fn retreated_boundary_points_advance_without_losing_a_certificate() {
     };
     let before = quality(&control);
     let start = control.clone();
-    let (advanced, full) = advance_retreated(&problem, &mut control, &fitted, &retreated);
-    eprintln!(
-        "advanced {advanced} of {} retreated points ({full} all the way)",
-        retreated.len()
-    );
-    assert!(advanced > 0 && full <= advanced, "{advanced} {full}");
+    let a = advance_retreated(&problem, &mut control, &fitted, &retreated);
+    eprintln!("{a:?} of {} retreated points", retreated.len());
+    let (advanced, full) = (a.advanced, a.full);
+    assert!(advanced > 0 && full <= advanced, "{a:?}");
+    assert!(a.carried <= advanced, "{a:?}");
     let after = quality(&control);
     let target = config.spline.optimize_target;
     for (e, (b, a)) in before.iter().zip(&after).enumerate() {
@@ -711,10 +780,13 @@ fn retreated_boundary_points_advance_without_losing_a_certificate() {
         }
         assert!(a.0 >= b.0.min(target), "element {e}: {} -> {}", b.0, a.0);
     }
-    let mut moved = 0;
+    let (mut moved, mut carried) = (0, 0);
     for f in 0..control.len() {
         if !retreated.contains(&f) {
-            assert_eq!(control[f], start[f], "point {f} is not a retreated one");
+            if control[f] != start[f] {
+                assert!(movable[f], "point {f} is neither retreated nor movable");
+                carried += 1;
+            }
             continue;
         }
         // On the segment from the retreated position to the fit, at one of the steps.
@@ -734,4 +806,10 @@ fn retreated_boundary_points_advance_without_losing_a_certificate() {
         moved += usize::from(control[f] != start[f]);
     }
     assert_eq!(moved as u64, advanced);
+    assert_eq!(
+        carried > 0,
+        a.carried > 0,
+        "{carried} carried points, {a:?}"
+    );
+    a
 }

@@ -25,6 +25,9 @@ pub struct BoundarySamples {
     pub triangles: Vec<[u32; 3]>,
     /// Boundary faces found.
     pub faces: usize,
+    /// Per boundary face, the element (index into the sampled slice) it belongs to; face `k`
+    /// holds points `k n² .. (k + 1) n²`.
+    pub face_element: Vec<u32>,
 }
 
 /// Samples the boundary faces (all-zero homogeneous faces) of `elements` on an `n × n` grid
@@ -67,8 +70,9 @@ pub fn boundary_samples(
         Ok(out)
     });
     let mut samples = BoundarySamples::default();
-    for grids in per {
+    for (e, grids) in per.into_iter().enumerate() {
         for grid in grids? {
+            samples.face_element.push(e as u32);
             let base = samples.points.len() as u32;
             let at = |i: usize, j: usize| base + (i + n * j) as u32;
             for j in 0..n - 1 {
@@ -95,10 +99,14 @@ pub struct SurfaceDistance {
     pub a_to_b_max: f64,
     /// Mean of those distances.
     pub a_to_b_mean: f64,
+    /// The sample of A at the largest distance (the first among equals; 0 when empty).
+    pub a_to_b_at: usize,
     /// Largest distance from a vertex of B to the sampled surface A.
     pub b_to_a_max: f64,
     /// Mean of those distances.
     pub b_to_a_mean: f64,
+    /// The vertex of B at the largest distance (the first among equals; 0 when empty).
+    pub b_to_a_at: usize,
 }
 
 impl SurfaceDistance {
@@ -361,8 +369,10 @@ pub fn surface_distance(
     let zero = SurfaceDistance {
         a_to_b_max: 0.0,
         a_to_b_mean: 0.0,
+        a_to_b_at: 0,
         b_to_a_max: 0.0,
         b_to_a_mean: 0.0,
+        b_to_a_at: 0,
     };
     if a_points.is_empty() || a_triangles.is_empty() || b_triangles.is_empty() {
         return zero;
@@ -370,21 +380,27 @@ pub fn surface_distance(
     let [alo, ahi] = bounds_of(a_points);
     let [blo, bhi] = bounds_of(b_positions);
     let bounds = [alo.min(blo), ahi.max(bhi)];
-    let one_side = |queries: &[DVec3], grid: &TriangleGrid<'_>| -> (f64, f64) {
+    // Largest distance (and the first query at it), mean.
+    let one_side = |queries: &[DVec3], grid: &TriangleGrid<'_>| -> (f64, usize, f64) {
         let d = crate::par::map(queries, |&p| grid.distance(p));
-        let max = d.iter().copied().fold(0.0, f64::max);
+        let (at, max) = d.iter().enumerate().fold(
+            (0, 0.0),
+            |(i, m), (j, &v)| if v > m { (j, v) } else { (i, m) },
+        );
         let mean = crate::par::chunked_sum(d.len(), |i| d[i]) / d.len() as f64;
-        (max, mean)
+        (max, at, mean)
     };
     let b_grid = TriangleGrid::new(b_positions, b_triangles, bounds);
-    let (a_to_b_max, a_to_b_mean) = one_side(a_points, &b_grid);
+    let (a_to_b_max, a_to_b_at, a_to_b_mean) = one_side(a_points, &b_grid);
     let a_grid = TriangleGrid::new(a_points, a_triangles, bounds);
-    let (b_to_a_max, b_to_a_mean) = one_side(b_positions, &a_grid);
+    let (b_to_a_max, b_to_a_at, b_to_a_mean) = one_side(b_positions, &a_grid);
     SurfaceDistance {
         a_to_b_max,
         a_to_b_mean,
+        a_to_b_at,
         b_to_a_max,
         b_to_a_mean,
+        b_to_a_at,
     }
 }
 
@@ -400,10 +416,19 @@ pub struct Fidelity {
     pub solid_to_mesh_max: f64,
     /// Mean of those distances.
     pub solid_to_mesh_mean: f64,
+    /// Where the solid is farthest from the mesh: the boundary sample at
+    /// `solid_to_mesh_max` (model coordinates).
+    pub solid_to_mesh_point: [f64; 3],
+    /// The Bézier element of that sample (extraction order: the cell of `bezier.vtu`, the
+    /// element of `tspline.iga`).
+    pub solid_to_mesh_element: usize,
     /// Largest distance from a mesh vertex to the sampled boundary.
     pub mesh_to_solid_max: f64,
     /// Mean of those distances.
     pub mesh_to_solid_mean: f64,
+    /// Where the mesh is farthest from the solid: the mesh vertex at `mesh_to_solid_max`
+    /// (0-based, the numbering of `tsolid check` and `--corners`).
+    pub mesh_to_solid_vertex: usize,
     /// Σ ∫ det J over the elements (4³ Gauss points each).
     pub volume: f64,
     /// The mesh's enclosed volume.
@@ -430,12 +455,22 @@ pub fn fidelity(
     let samples = boundary_samples(elements, FIDELITY_SAMPLES)?;
     let d = surface_distance(&samples.points, &samples.triangles, positions, triangles);
     let rel = |x: f64| if diagonal > 0.0 { x / diagonal } else { x };
+    let per_face = FIDELITY_SAMPLES * FIDELITY_SAMPLES;
     Ok(Fidelity {
         hausdorff: rel(d.hausdorff()),
         solid_to_mesh_max: rel(d.a_to_b_max),
         solid_to_mesh_mean: rel(d.a_to_b_mean),
+        solid_to_mesh_point: samples
+            .points
+            .get(d.a_to_b_at)
+            .map_or([0.0; 3], |p| p.to_array()),
+        solid_to_mesh_element: samples
+            .face_element
+            .get(d.a_to_b_at / per_face)
+            .map_or(0, |&e| e as usize),
         mesh_to_solid_max: rel(d.b_to_a_max),
         mesh_to_solid_mean: rel(d.b_to_a_mean),
+        mesh_to_solid_vertex: d.b_to_a_at,
         volume,
         mesh_volume,
         volume_error: volume / mesh_volume - 1.0,
@@ -539,6 +574,15 @@ mod tests {
         assert!((d.a_to_b_max - 0.1).abs() < 1e-12, "{d:?}");
         assert!(d.b_to_a_max > 0.1 / 3f64.sqrt() - 1e-12, "{d:?}");
         assert!(d.b_to_a_max <= 0.1 + 1e-12, "{d:?}");
+        // One vertex pushed out: it is where A is farthest from B, and, with the roles
+        // swapped, the vertex of B farthest from A.
+        let mut bumped = p.clone();
+        bumped[3] *= 1.3;
+        let d = surface_distance(&bumped, &t, &p, &t);
+        assert_eq!(d.a_to_b_at, 3, "{d:?}");
+        assert!((d.a_to_b_max - 0.3).abs() < 1e-12, "{d:?}");
+        let d = surface_distance(&p, &t, &bumped, &t);
+        assert_eq!(d.b_to_a_at, 3, "{d:?}");
     }
 
     #[test]
