@@ -547,6 +547,18 @@ pub struct RefineConfig {
     /// Range [0, 100].
     #[serde(default)]
     pub thickness_ratio: f64,
+    /// Placement criterion (beyond the paper; default 0 = off): a boundary element is also
+    /// split while, at a corner of one of its boundary faces, the boundary surface that the
+    /// paper's placement gives (the boundary control points on the surface, so a bicubic
+    /// B-spline point is the (1,4,1)²/36 average of the 3 × 3 surface points around the
+    /// corner at the face's spacing, `octree::refine::placement_error`) is farther from the
+    /// input mesh than `placement_ratio` × ε · diagonal, and the face is larger than
+    /// 2 ε · diagonal. The ε criterion bounds the bilinear faces; where the surface turns
+    /// within a few faces (an ear's rim) the spline cuts the turn by several ε, the boundary
+    /// fit has to pull the control points out by that much and the pillow layer folds
+    /// (bunny_4833: 1.1e-2 before the fit). Range [0, 100].
+    #[serde(default)]
+    pub placement_ratio: f64,
 }
 
 impl RefineConfig {
@@ -558,6 +570,7 @@ impl RefineConfig {
             max_level: 20,
             max_elements: 1_000_000,
             thickness_ratio: 0.0,
+            placement_ratio: 0.0,
         }
     }
 
@@ -575,6 +588,13 @@ impl RefineConfig {
             0.0,
             100.0,
             "0 ≤ thickness_ratio ≤ 100 (0: off)",
+        )?;
+        check_range(
+            "refine.placement_ratio",
+            self.placement_ratio,
+            0.0,
+            100.0,
+            "0 ≤ placement_ratio ≤ 100 (0: off)",
         )?;
         check_range(
             "refine.max_level",

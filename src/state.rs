@@ -65,7 +65,7 @@ use codec::CodecError;
 /// The first 8 bytes of every state file.
 pub const MAGIC: [u8; 8] = *b"TSOLIDST";
 /// The payload layout version this build reads and writes.
-pub const FORMAT_VERSION: u32 = 17;
+pub const FORMAT_VERSION: u32 = 18;
 /// Header size in bytes.
 pub const HEADER_LEN: usize = 40;
 

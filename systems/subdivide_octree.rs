@@ -12,7 +12,10 @@
 //! loop collapses into this stage followed by one projection and one relocation pass).
 //! With `refine.thickness_ratio` > 0 a boundary element is also split while a boundary face
 //! is larger than that ratio × the solid's local thickness under it (`octree::thickness`)
-//! and than 2 ε · diagonal.
+//! and than 2 ε · diagonal. With `refine.placement_ratio` > 0 a boundary element is also
+//! split while the boundary surface the paper's placement gives at a corner of one of its
+//! boundary faces (`octree::refine::placement_error`) is farther than that ratio × ε ·
+//! diagonal from the input mesh, and the face is larger than 2 ε · diagonal.
 //! Strong 2:1 balance over the 26-neighbourhood is restored after every pass. Guards: no
 //! element beyond `refine.max_level` (faces still above ε become a `refine_level_cap`
 //! diagnostic) and no more than `refine.max_elements` elements (`OctreeError::TooManyElements`).
@@ -79,8 +82,9 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
     let diagonal = sample_diagonal(map.as_ref())?;
     let samples = SampleIndex::new(map.samples());
     let mesh = &ctx.res.input_mesh;
-    let thickness =
-        (config.thickness_ratio > 0.0).then(|| Thickness::new(&mesh.positions, &mesh.triangles));
+    // The input surface for the thickness and placement criteria (distance queries).
+    let thickness = (config.thickness_ratio > 0.0 || config.placement_ratio > 0.0)
+        .then(|| Thickness::new(&mesh.positions, &mesh.triangles));
     let outcome = refine_with(
         map.as_ref(),
         &samples,

@@ -14,7 +14,7 @@ const ALWAYS_BAD: [&str; 11] = [
 ];
 
 /// Further bad values per key (range ends, types); every numeric key must be listed.
-const BAD: [(&str, &[&str]); 47] = [
+const BAD: [(&str, &[&str]); 48] = [
     ("untangle.max_rounds", &["10001", "1.5"]),
     ("untangle.iterations", &["0", "100001"]),
     ("untangle.theta", &["1", "1.5"]),
@@ -72,6 +72,10 @@ const BAD: [(&str, &[&str]); 47] = [
     ("refine.max_elements", &["0", "1.5", "18446744073709551616"]),
     (
         "refine.thickness_ratio",
+        &["-0.5", "-1e-300", "100.5", "1e9", "nan", "inf"],
+    ),
+    (
+        "refine.placement_ratio",
         &["-0.5", "-1e-300", "100.5", "1e9", "nan", "inf"],
     ),
 ];
@@ -134,7 +138,7 @@ fn every_numeric_key_rejects_absurd_values_naming_the_parameter() {
 #[test]
 fn validate_rejects_non_finite_and_out_of_range_fields() {
     type Edit = fn(&mut Config);
-    let cases: [(&str, Edit); 12] = [
+    let cases: [(&str, Edit); 13] = [
         ("refine.eps", |c| c.refine.eps = f64::NAN),
         ("refine.eps", |c| c.refine.eps = f64::INFINITY),
         ("refine.eps", |c| c.refine.eps = f64::NEG_INFINITY),
@@ -148,6 +152,9 @@ fn validate_rejects_non_finite_and_out_of_range_fields() {
         ("refine.max_elements", |c| c.refine.max_elements = 0),
         ("refine.thickness_ratio", |c| {
             c.refine.thickness_ratio = f64::NAN
+        }),
+        ("refine.placement_ratio", |c| {
+            c.refine.placement_ratio = f64::INFINITY
         }),
         ("curves.max_refinement_rounds", |c| {
             c.curves.max_refinement_rounds = u32::MAX

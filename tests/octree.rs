@@ -725,3 +725,47 @@ fn the_thickness_criterion_leaves_parts_thinner_than_eps_alone() {
     );
     assert!(2 * thin > checked, "{checked} faces, {thin} thin");
 }
+
+/// The placement criterion on the bundled bunny at R = 2: every T-mesh invariant holds, the
+/// octree gains leaves, and no boundary face below the level cap and larger than 2 ε ·
+/// diagonal has a placement error (the paper's placement's bicubic surface at its corners
+/// against the mesh) above R ε · diagonal.
+#[test]
+fn the_placement_criterion_bounds_the_placement_error_of_every_large_face() {
+    let rel = "paper/bunny_4833.obj";
+    let ratio = 2.0;
+    let (plain, _) = octree_of(rel, |_| {});
+    let (placed, map) = octree_of(rel, |c| c.refine.placement_ratio = ratio);
+    check_tmesh(&placed, map.as_ref());
+    let mesh = &placed.resources().input_mesh;
+    let surface = tsolid::octree::thickness::Thickness::new(&mesh.positions, &mesh.triangles);
+    let tol = placed.config().refine.eps * mesh.diagonal();
+    let (mut checked, mut worst) = (0, 0.0f64);
+    for leaf in leaves(&placed) {
+        for f in tsolid::octree::refine::leaf_boundary_faces(leaf) {
+            let square = tsolid::octree::refine::leaf_square(leaf, f);
+            let c = tsolid::octree::refine::projected_corners(map.as_ref(), square);
+            let size = (c[0] - c[2]).length().max((c[1] - c[3]).length());
+            if size <= 2.0 * tol || leaf.level >= placed.config().refine.max_level {
+                continue;
+            }
+            let e = tsolid::octree::refine::placement_error(
+                map.as_ref(),
+                &|p| surface.distance(p),
+                square,
+            );
+            assert!(
+                e <= ratio * tol,
+                "{leaf:?} {f:?}: placement error {e} > {ratio} x {tol}"
+            );
+            worst = worst.max(e);
+            checked += 1;
+        }
+    }
+    let (n_plain, n_placed) = (leaves(&plain).len(), leaves(&placed).len());
+    eprintln!("{rel}: {n_plain} -> {n_placed} leaves, {checked} faces, worst {worst}");
+    assert!(
+        n_placed > n_plain && checked > 1000,
+        "{n_plain} {n_placed} {checked}"
+    );
+}

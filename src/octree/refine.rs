@@ -98,6 +98,36 @@ fn face_size(c: &[DVec3; 4]) -> f64 {
 /// or when that least thickness is below `tol`: a part thinner than the surface tolerance
 /// is not resolved by faces of any size the floor allows, and refining it to the floor
 /// multiplied the sword's elements by 20 (its blade is thinner than ε over 71 % of its area).
+/// The placement criterion's measure of one boundary face (`RefineConfig::placement_ratio`):
+/// the largest distance (`distance`: to the input surface) over the face's four corners of
+/// the boundary surface the paper's placement gives there. With the boundary control points
+/// on the surface at the nodes, a uniform bicubic B-spline passes through the (1,4,1)²/36
+/// average of the 3 × 3 control points around a node; the stencil takes the surface points
+/// at the face's own spacing (the octree is 2:1 balanced, so this is the neighbours' spacing
+/// within a factor 2), clamped to the cube face at its edges.
+pub fn placement_error(
+    map: &dyn CubeSurfaceMap,
+    distance: &dyn Fn(DVec3) -> f64,
+    square: BoundarySquare,
+) -> f64 {
+    const W: [f64; 3] = [1.0, 4.0, 1.0];
+    // Square coordinate x of an offset point, kept on the cube face ([0, 1] in face units).
+    let on_face = |x: f64, lo: f64| x.clamp(-lo / square.size, (1.0 - lo) / square.size);
+    let mut worst = 0.0f64;
+    for (s0, t0) in [(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)] {
+        let mut spline = DVec3::ZERO;
+        for (i, wi) in W.iter().enumerate() {
+            for (j, wj) in W.iter().enumerate() {
+                let s = on_face(s0 + i as f64 - 1.0, square.lo[0]);
+                let t = on_face(t0 + j as f64 - 1.0, square.lo[1]);
+                spline += (wi * wj / 36.0) * map.surface_point(square.cube_point(s, t));
+            }
+        }
+        worst = worst.max(distance(spline));
+    }
+    worst
+}
+
 fn thickness_excess(
     map: &dyn CubeSurfaceMap,
     thickness: &Thickness<'_>,
@@ -125,7 +155,9 @@ fn thickness_excess(
 /// [`adaptive_refine_with_progress`] with the thickness criterion: when `thickness` is given
 /// and `config.thickness_ratio > 0`, a boundary leaf is also marked while one of its faces
 /// is larger than `thickness_ratio` × the local thickness (and than 2 ε · diagonal), where
-/// that thickness is at least ε · diagonal.
+/// that thickness is at least ε · diagonal; when it is given and `config.placement_ratio > 0`,
+/// also while the [`placement_error`] of one of its faces (distances to `thickness`'s
+/// surface) is above `placement_ratio` × ε · diagonal (and the face above 2 ε · diagonal).
 pub fn refine_with(
     map: &dyn CubeSurfaceMap,
     samples: &SampleIndex,
@@ -135,10 +167,13 @@ pub fn refine_with(
     progress: &dyn Progress,
 ) -> Result<RefineOutcome, OctreeError> {
     let tol = config.eps * diagonal;
-    let thickness = thickness.filter(|_| config.thickness_ratio > 0.0);
+    let surface = thickness;
+    let thickness = surface.filter(|_| config.thickness_ratio > 0.0);
+    let placement = surface.filter(|_| config.placement_ratio > 0.0);
     let mut tree = Octree::uniform(config.min_level);
-    // Per boundary face: its surface error and its thickness excess (size / thickness).
-    let mut errors: HashMap<(CellKey, CubeFace), (f64, f64)> = HashMap::new();
+    // Per boundary face: its surface error, its thickness excess (size / thickness) and its
+    // placement excess (placement error / tol).
+    let mut errors: HashMap<(CellKey, CubeFace), (f64, f64, f64)> = HashMap::new();
     let mut passes = 0;
     loop {
         passes += 1;
@@ -154,8 +189,13 @@ pub fn refine_with(
             let corners = projected_corners(map, square);
             let e = face_error(map, samples, square, &corners);
             let excess = thickness.map_or(0.0, |t| thickness_excess(map, t, square, &corners, tol));
+            let placed = placement
+                .filter(|_| face_size(&corners) > 2.0 * tol)
+                .map_or(0.0, |t| {
+                    placement_error(map, &|p| t.distance(p), square) / tol
+                });
             progress.inc(1);
-            e.map(|e| (e, excess))
+            e.map(|e| (e, excess, placed))
         });
         progress.finish();
         for (k, e) in todo.into_iter().zip(measured) {
@@ -164,13 +204,15 @@ pub fn refine_with(
         let mut marks = Vec::new();
         let mut capped_faces = 0u64;
         for &leaf in &leaves {
-            let face = |f: CubeFace| errors.get(&(leaf, f)).copied().unwrap_or((0.0, 0.0));
+            let face = |f: CubeFace| errors.get(&(leaf, f)).copied().unwrap_or((0.0, 0.0, 0.0));
             let above = leaf_boundary_faces(leaf)
                 .filter(|&f| face(f).0 > tol)
                 .count() as u64;
             let thin = thickness.is_some()
                 && leaf_boundary_faces(leaf).any(|f| face(f).1 > config.thickness_ratio);
-            if above == 0 && !thin {
+            let misplaced = placement.is_some()
+                && leaf_boundary_faces(leaf).any(|f| face(f).2 > config.placement_ratio);
+            if above == 0 && !thin && !misplaced {
                 continue;
             }
             if leaf.level < config.max_level {
@@ -205,5 +247,59 @@ pub fn refine_with(
             return Err(guard(tree.len() as u64));
         }
         errors.retain(|k, _| tree.is_leaf(k.0));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::resources::{RadialMap, RadialShape, SurfaceSample};
+
+    /// The cube boundary itself, scaled: every face is flat.
+    #[derive(Debug)]
+    struct Scaled;
+
+    impl CubeSurfaceMap for Scaled {
+        fn surface_point(&self, p: DVec3) -> DVec3 {
+            2.0 * p
+        }
+        fn samples(&self) -> &[SurfaceSample] {
+            &[]
+        }
+        fn fingerprint(&self) -> u64 {
+            0
+        }
+    }
+
+    fn square(lo: [f64; 2], size: f64) -> BoundarySquare {
+        BoundarySquare {
+            face: CubeFace::ZMax,
+            lo,
+            size,
+        }
+    }
+
+    #[test]
+    fn placement_error_is_zero_on_a_flat_face_and_second_order_on_a_sphere() {
+        // Flat: the averages of coplanar points stay in the plane, at the cube face's edges
+        // (clamped stencil) too.
+        let plane = |p: DVec3| (p.z - 2.0).abs();
+        for (lo, size) in [([0.25, 0.5], 0.25), ([0.0, 0.0], 0.5), ([0.75, 0.75], 0.25)] {
+            let e = placement_error(&Scaled, &plane, square(lo, size));
+            assert!(e < 1e-15, "{lo:?} {size}: {e}");
+        }
+        // The unit sphere: the spline's corner points lie inside it by ~ h²; halving the
+        // face spacing around the same corner divides the error by about 4.
+        let sphere = RadialMap::new(
+            DVec3::ZERO,
+            RadialShape::Ellipsoid { radii: DVec3::ONE },
+            16,
+        );
+        let distance = |p: DVec3| (p.length() - 1.0).abs();
+        let coarse = placement_error(&sphere, &distance, square([0.375, 0.375], 0.125));
+        let fine = placement_error(&sphere, &distance, square([0.4375, 0.4375], 0.0625));
+        assert!(coarse > 0.0 && fine > 0.0, "{coarse} {fine}");
+        let order = coarse / fine;
+        assert!((3.0..5.0).contains(&order), "{coarse} / {fine} = {order}");
     }
 }

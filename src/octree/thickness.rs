@@ -51,6 +51,11 @@ impl<'a> Thickness<'a> {
         }
     }
 
+    /// The distance from `p` to the surface, in model units.
+    pub fn distance(&self, p: DVec3) -> f64 {
+        self.grid.nearest_triangle(p).0
+    }
+
     /// The thickness at `p` (a point on or next to the surface; module docs), in model units.
     pub fn at(&self, p: DVec3) -> f64 {
         let (_, q, t) = self.grid.nearest_triangle(p);
