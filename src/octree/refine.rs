@@ -92,12 +92,6 @@ fn face_size(c: &[DVec3; 4]) -> f64 {
     (c[0] - c[2]).length().max((c[1] - c[3]).length())
 }
 
-/// The thickness criterion's measure of one boundary face (`RefineConfig::thickness_ratio`):
-/// its physical size over the least local thickness at its projected corners and centre.
-/// It is 0 (the face is never split for thickness) when the face is at most `2 tol` across,
-/// or when that least thickness is below `tol`: a part thinner than the surface tolerance
-/// is not resolved by faces of any size the floor allows, and refining it to the floor
-/// multiplied the sword's elements by 20 (its blade is thinner than ε over 71 % of its area).
 /// The placement criterion's measure of one boundary face (`RefineConfig::placement_ratio`):
 /// the largest distance (`distance`: to the input surface) over the face's four corners of
 /// the boundary surface the paper's placement gives there. With the boundary control points
@@ -128,6 +122,12 @@ pub fn placement_error(
     worst
 }
 
+/// The thickness criterion's measure of one boundary face (`RefineConfig::thickness_ratio`):
+/// its physical size over the least local thickness at its projected corners and centre.
+/// It is 0 (the face is never split for thickness) when the face is at most `2 tol` across,
+/// or when that least thickness is below `tol`: a part thinner than the surface tolerance
+/// is not resolved by faces of any size the floor allows, and refining it to the floor
+/// multiplied the sword's elements by 20 (its blade is thinner than ε over 71 % of its area).
 fn thickness_excess(
     map: &dyn CubeSurfaceMap,
     thickness: &Thickness<'_>,
