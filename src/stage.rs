@@ -216,6 +216,7 @@ pub static KNOWN_CODES: &[&str] = &[
     "bezier_inverted",
     "certificate_repair",
     "boundary_advance",
+    "boundary_chord",
 ];
 
 /// The longest diagnostic code a state file may hold.

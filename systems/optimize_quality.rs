@@ -1,6 +1,7 @@
 //! Worst-scaled-Jacobian optimisation of the pillowed T-mesh (paper §3.3, Eq. 3–4, Fig. 10).
 //!
-//! Reads: `PILLOW`, `PILLOW_POS`, `SMOOTH_POS`, `SURFACE_MAP`, config `untangle`, `optimize`.
+//! Reads: `INPUT_MESH` (the chord retry's distances), `PILLOW`, `PILLOW_POS`, `SMOOTH_POS`,
+//! `SURFACE_MAP`, config `untangle`, `optimize`.
 //! Writes: `CONTROL_POINTS` (component `ControlPoint` on every node, resource
 //! `quality_report`). For each node the position maximising the worst corner scaled
 //! Jacobian over its adjacent virtual hexes (an element with an edge T-junction counts as 2,
@@ -18,7 +19,11 @@
 //! positions, then from the smoothed and the pillowed positions with the other
 //! `untangle.boundary` mode (copies fixed instead of sliding). The best attempt is kept
 //! (fewer inverted elements, then the higher worst value); `quality.attempts` in the report
-//! lists all. When the kept attempt is untangled but its worst value is below
+//! lists all. When the kept attempt is untangled with sliding copies but the midpoint of a
+//! boundary edge lies farther than [`CHORD_RETRY`] × ε · diagonal from the mesh, one more
+//! attempt runs from its start with the copies fixed in the untangler, kept when it is
+//! untangled and its chords are closer (diagnostic `boundary_chord`). When the kept attempt
+//! is untangled but its worst value is below
 //! `optimize.retry_below`, one more attempt runs from its start with the boundary copies
 //! allowed nearer their seams (`optimize.retry_seam_margin`), and the better is kept.
 //! Where the untangler ends depends on where it starts and on which nodes move, and no
@@ -33,6 +38,7 @@ use crate::access::Data;
 use crate::components::{ControlPoint, PillowPos, SmoothPos};
 use crate::config::Config;
 use crate::error::StageError;
+use crate::octree::thickness::Thickness;
 use crate::profile::PhaseClock;
 use crate::quality::columns::{gather, scatter};
 use crate::quality::surface::{SurfaceConstraint, SEAM_MARGIN};
@@ -45,7 +51,8 @@ use glam::DVec3;
 pub const DESC: StageDesc = StageDesc {
     id: StageId::OptimizeQuality,
     kind: StageKind::Numeric,
-    reads: Data::PILLOW
+    reads: Data::INPUT_MESH
+        .union(Data::PILLOW)
         .union(Data::PILLOW_POS)
         .union(Data::SMOOTH_POS)
         .union(Data::SURFACE_MAP),
@@ -130,6 +137,35 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
             best = other;
         }
     }
+    // The chord retry: untangled with sliding copies, but a boundary edge has left the
+    // surface.
+    let mut diagnostics = Vec::new();
+    let tol = ctx.config.refine.eps * ctx.res.input_mesh.diagonal();
+    let surface = Thickness::new(&ctx.res.input_mesh.positions, &ctx.res.input_mesh.triangles);
+    let chord = |pos: &[DVec3]| chord_deviation(qm, pos, &surface) / tol;
+    if best.3.negative == 0 && best.3.sliding_boundary && ctx.config.optimize.retries > 0 {
+        let before = chord(&best.0);
+        if before > CHORD_RETRY {
+            let other = attempt(best.3.start, false, SEAM_MARGIN)?;
+            attempts.push(other.3.clone());
+            let after = chord(&other.0);
+            let keep = other.3.negative == 0 && after < before;
+            diagnostics.push(Diagnostic::new(
+                "boundary_chord",
+                format!(
+                    "a boundary edge's midpoint was {before:.2} ε·diagonal from the mesh after \
+                     the untangler slid the boundary copies; with the copies fixed it is \
+                     {after:.2} ({} inverted, worst {:.3e}): {}",
+                    other.3.negative,
+                    other.3.worst,
+                    if keep { "kept" } else { "not kept" }
+                ),
+            ));
+            if keep {
+                best = other;
+            }
+        }
+    }
     // The quality retry: untangled, but poor.
     let cfg = &ctx.config.optimize;
     if best.3.negative == 0 && best.3.worst < cfg.retry_below {
@@ -143,7 +179,6 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
     if report.after.negative > 0 && !ctx.config.optimize.allow_inverted {
         return Err(inverted_error(&qm.topology, &pos, &report.after, attempts.len()).into());
     }
-    let mut diagnostics = Vec::new();
     if report.after.negative > 0 {
         diagnostics.push(Diagnostic::new(
             "tmesh_inverted",
@@ -203,4 +238,42 @@ fn inverted_error(
         attempts,
         at: at.to_array(),
     }
+}
+
+/// The chord retry's threshold, in ε · diagonal: when the kept attempt slid the boundary
+/// copies (`untangle.boundary`) and the midpoint of one of the boundary quads' edges lies
+/// farther than this from the input mesh, one more attempt runs from the same start with the
+/// copies fixed in the untangler (the per-node LP still slides them), and it is kept when it
+/// leaves no inverted element and a smaller such distance. The spline's boundary runs close
+/// to those chords (the bicubic through the copies), so this bounds how far the sliding
+/// alone takes it off the surface: on bunny_closed the untangler slid a crease copy 24.9
+/// ε · diagonal from its home, the edge it ends grew from 10.9 to 29.5 ε · diagonal and its
+/// midpoint 8.5 off the mesh, and the spline's boundary missed the mesh by 4.1e-2 × diagonal
+/// there; with the copies fixed 3.7 and 4.8e-3 (ARCHITECTURE.md "A retry when sliding takes
+/// the boundary off the surface"). At the defaults the paper-sized meshes stay below 2
+/// (duck_319 1.91, cow_3661 1.87, bunny_4833's kept attempt has fixed copies).
+pub const CHORD_RETRY: f64 = 2.0;
+
+/// The largest distance from the input surface (`surface`) of the midpoint of an edge of a
+/// pillow hex's outer quad (its corners 4..8, the copies) at positions `pos`. Deterministic:
+/// a maximum, in any order.
+pub fn chord_deviation(
+    qm: &crate::resources::QualityMesh,
+    pos: &[DVec3],
+    surface: &Thickness<'_>,
+) -> f64 {
+    let pillow = qm.hexes.get(qm.first_pillow_hex as usize..).unwrap_or(&[]);
+    crate::par::map(pillow, |h| {
+        (0..4)
+            .map(|i| {
+                let (a, b) = (h[4 + i] as usize, h[4 + (i + 1) % 4] as usize);
+                match (pos.get(a), pos.get(b)) {
+                    (Some(&p), Some(&q)) => surface.distance(0.5 * (p + q)),
+                    _ => 0.0,
+                }
+            })
+            .fold(0.0f64, f64::max)
+    })
+    .into_iter()
+    .fold(0.0f64, f64::max)
 }

@@ -199,7 +199,7 @@ fn control_points_are_identical_for_one_and_two_threads() {
 
 /// The default untangling + optimisation on the five paper-sized meshes: duck_319's octree
 /// has 353 inverted elements after smoothing, egea_4500's 25, fish_2674's 1,052, cow_3661's
-/// 905, bunny_4833's 1,387; all end with none (measured worst: duck 0.506, egea 0.617 with
+/// 905, bunny_4833's 1,387; all end with none (measured worst: duck 0.506, egea 0.617 (0.611 since the chord retry keeps its fixed-copies attempt) with
 /// the balanced corner cones, 0.18 and 0.24 without them; fish 0.180, cow 0.316, bunny 0.020
 /// with the seam margin of the surface constraint, 0.008, 0.115 and 6e-15 without it, bunny
 /// 0.063 with the quality retry; the paper's Table 1 reaches 0.01–0.08).
@@ -414,4 +414,74 @@ fn attempts(rel: &str, config: Config) -> Vec<tsolid::resources::QualityAttempt>
 fn q_negative_ok(e: &Engine) -> bool {
     let q = e.resources().quality_report.as_ref().expect("optimised");
     q.untangle.after.negative <= q.untangle.before.negative && q.optimize.before == q.untangle.after
+}
+
+/// The chord retry (`optimize_quality::CHORD_RETRY`): on bunny_closed the first attempt
+/// (smoothed start, sliding copies) untangles the T-mesh but slides a crease copy so far that
+/// a boundary edge's midpoint is 8.5 ε · diagonal off the mesh (its spline then missed the
+/// mesh by 4.1e-2 × diagonal). The stage runs the same start with the copies fixed in the
+/// untangler next, keeps it (untangled, 2.2), says so with both distances, and its quality
+/// retry (margin 0.25) ends at a worst of 0.113 instead of 0.017 with the boundary edges
+/// within 4 ε · diagonal of the mesh.
+#[test]
+fn the_chord_retry_fixes_the_copies_when_sliding_takes_the_boundary_off_the_surface() {
+    use tsolid::octree::thickness::Thickness;
+    use tsolid::quality::surface::SEAM_MARGIN;
+    use tsolid::resources::QualityStart;
+    use tsolid::systems::optimize_quality::{chord_deviation, CHORD_RETRY};
+    let e = run("bunny_closed.obj", Config::paper_defaults());
+    let q = e.resources().quality_report.as_ref().expect("optimised");
+    let a = &q.attempts;
+    assert!(a.len() >= 2, "{a:?}");
+    assert_eq!(
+        (a[0].start, a[0].sliding_boundary),
+        (QualityStart::Smoothed, true)
+    );
+    assert_eq!(a[0].negative, 0, "{a:?}");
+    assert_eq!(
+        (
+            a[1].start,
+            a[1].sliding_boundary,
+            a[1].seam_margin,
+            a[1].negative
+        ),
+        (QualityStart::Smoothed, false, SEAM_MARGIN, 0),
+        "{a:?}"
+    );
+    assert!(!q.sliding_boundary, "{q:?}");
+    assert_eq!(q.optimize.after.negative, 0);
+    assert!(q.optimize.after.worst > 0.1, "{:?}", q.optimize.after);
+    // The diagnostic's two distances: after sliding, and with the copies fixed.
+    let said: Vec<f64> = e
+        .diagnostics()
+        .iter()
+        .filter(|(s, d)| *s == StageId::OptimizeQuality && d.code == "boundary_chord")
+        .flat_map(|(_, d)| {
+            let m = d.message.clone();
+            let num = |key: &str| -> Option<f64> {
+                let rest = &m[m.find(key)? + key.len()..];
+                rest.split_whitespace().next()?.parse().ok()
+            };
+            [num("was "), num("it is ")]
+        })
+        .map(|v| v.expect("the diagnostic names both distances"))
+        .collect();
+    assert_eq!(said.len(), 2, "{said:?}");
+    let (slid, fixed) = (said[0], said[1]);
+    assert!(
+        slid > CHORD_RETRY && fixed < slid / 2.0,
+        "{slid} vs {fixed}"
+    );
+    // The kept control points: the quality retry after it moved the copies again, within
+    // the surface, and the chords stay close.
+    let qm = e.resources().quality_mesh.as_ref().expect("pillow ran");
+    let mesh = &e.resources().input_mesh;
+    let pos: Vec<DVec3> = qm
+        .nodes
+        .iter()
+        .map(|&n| e.world().get::<&ControlPoint>(n).expect("optimised").0)
+        .collect();
+    let surface = Thickness::new(&mesh.positions, &mesh.triangles);
+    let kept = chord_deviation(qm, &pos, &surface) / (e.config().refine.eps * mesh.diagonal());
+    assert!(kept < 4.0 && kept < slid / 2.0, "{kept} vs {slid}");
 }
