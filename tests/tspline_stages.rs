@@ -462,10 +462,13 @@ fn egea_spline_is_certified_positive_at_the_defaults() {
     elements.sort_unstable_by_key(|c| c.0);
     let elements: Vec<_> = elements.into_iter().map(|c| c.1).collect();
     let host = &elements[f.solid_to_mesh_element];
+    // The boundary point is the limit at the element's zero-weight face, a convex
+    // combination of the points of positive weight (those of the zero face are 0/0).
     let points: Vec<DVec3> = host
         .weighted_points
         .iter()
         .zip(&host.weights)
+        .filter(|(_, w)| **w > 0.0)
         .map(|(p, w)| *p / *w)
         .collect();
     let (lo, hi) = points.iter().fold(
