@@ -139,11 +139,13 @@ fn run(ctx: &mut Ctx<'_>) -> Result<StageReport, StageError> {
     }
     // The chord retry: untangled with sliding copies, but a boundary edge has left the
     // surface.
+    // The surface's triangle grid is built only when the retry can apply.
     let mut diagnostics = Vec::new();
-    let tol = ctx.config.refine.eps * ctx.res.input_mesh.diagonal();
-    let surface = Thickness::new(&ctx.res.input_mesh.positions, &ctx.res.input_mesh.triangles);
-    let chord = |pos: &[DVec3]| chord_deviation(qm, pos, &surface) / tol;
     if best.3.negative == 0 && best.3.sliding_boundary && ctx.config.optimize.retries > 0 {
+        let mesh = &ctx.res.input_mesh;
+        let tol = ctx.config.refine.eps * mesh.diagonal();
+        let surface = Thickness::new(&mesh.positions, &mesh.triangles);
+        let chord = |pos: &[DVec3]| chord_deviation(qm, pos, &surface) / tol;
         let before = chord(&best.0);
         if before > CHORD_RETRY {
             let other = attempt(best.3.start, false, SEAM_MARGIN)?;

@@ -199,8 +199,9 @@ fn control_points_are_identical_for_one_and_two_threads() {
 
 /// The default untangling + optimisation on the five paper-sized meshes: duck_319's octree
 /// has 353 inverted elements after smoothing, egea_4500's 25, fish_2674's 1,052, cow_3661's
-/// 905, bunny_4833's 1,387; all end with none (measured worst: duck 0.506, egea 0.617 (0.611 since the chord retry keeps its fixed-copies attempt) with
-/// the balanced corner cones, 0.18 and 0.24 without them; fish 0.180, cow 0.316, bunny 0.020
+/// 905, bunny_4833's 1,387; all end with none (measured worst: duck 0.506, egea 0.617 (0.611
+/// since the chord retry keeps its fixed-copies attempt) with the balanced corner cones, 0.18
+/// and 0.24 without them; fish 0.180, cow 0.316, bunny 0.020
 /// with the seam margin of the surface constraint, 0.008, 0.115 and 6e-15 without it, bunny
 /// 0.063 with the quality retry; the paper's Table 1 reaches 0.01–0.08).
 #[test]
@@ -476,11 +477,8 @@ fn the_chord_retry_fixes_the_copies_when_sliding_takes_the_boundary_off_the_surf
     // the surface, and the chords stay close.
     let qm = e.resources().quality_mesh.as_ref().expect("pillow ran");
     let mesh = &e.resources().input_mesh;
-    let pos: Vec<DVec3> = qm
-        .nodes
-        .iter()
-        .map(|&n| e.world().get::<&ControlPoint>(n).expect("optimised").0)
-        .collect();
+    let pos = tsolid::quality::columns::gather::<ControlPoint>(e.world(), &qm.nodes, |c| c.0)
+        .expect("optimised");
     let surface = Thickness::new(&mesh.positions, &mesh.triangles);
     let kept = chord_deviation(qm, &pos, &surface) / (e.config().refine.eps * mesh.diagonal());
     assert!(kept < 4.0 && kept < slid / 2.0, "{kept} vs {slid}");
